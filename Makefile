@@ -1,0 +1,45 @@
+# Two commands on a fresh machine: `make demo` and `make test`.
+# Both create .venv when it is missing, install the project (editable), then run.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+OUT ?= out
+
+.PHONY: demo test lint bench clean system-deps
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+# Reinstall only when the project metadata changes.
+$(STAMP): pyproject.toml | $(BIN)/python
+	@$(MAKE) --no-print-directory system-deps
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+# open3d needs libusb-1.0 at import time (a Debian package).
+system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
+	  if [ "$$(id -u)" = "0" ]; then \
+	    echo "installing libusb-1.0-0 (needed by open3d)"; \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0) >/dev/null; \
+	  else \
+	    echo "open3d needs the Debian package libusb-1.0-0. Run:"; \
+	    echo "  sudo apt-get install -y libusb-1.0-0"; \
+	    exit 1; \
+	  fi; \
+	fi
+
+demo: $(STAMP)
+	$(BIN)/guide-dog simulate slope-tank --out $(OUT)/slope-tank
+
+test: $(STAMP)
+	$(BIN)/ruff check guide_diagram tests experiments benchmarks
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/guide-dog bench --out $(OUT)/bench.json
+
+clean:
+	rm -rf $(VENV) $(OUT) *.egg-info
