@@ -40,9 +40,9 @@ _MIN_LENGTH = 1e-9
 
 
 def wrap_angle(angle):
-    """Wrap an angle (rad, scalar or numpy array) to the interval (-pi, pi].
+    r"""Wrap an angle (rad, scalar or numpy array) to the interval (-pi, pi].
 
-    .. math:: \\operatorname{wrap}(a) = \\pi - ((\\pi - a) \\bmod 2\\pi)
+    .. math:: \operatorname{wrap}(a) = \pi - ((\pi - a) \bmod 2\pi)
 
     Use it for every yaw difference, e.g. ``wrap_angle(yaw_C - yaw_R)``. A Python or numpy
     scalar gives a ``float``; an array gives an array of the same shape.
@@ -79,11 +79,11 @@ def _point(value, field: str) -> tuple[float, float]:
 
 @dataclass(frozen=True, init=False)
 class Line:
-    """Straight segment from ``start`` to ``end`` (2-D points in F_W, m).
+    r"""Straight segment from ``start`` to ``end`` (2-D points in F_W, m).
 
-    With the normalized arc length :math:`s_l \\in [0, 1]` (paper Sec. IV-C)
+    With the normalized arc length :math:`s_l \in [0, 1]` (paper Sec. IV-C)
 
-    .. math:: \\bar p_R(s_l) = \\bar p_{R,l,i} + s_l (\\bar p_{R,l,f} - \\bar p_{R,l,i}),
+    .. math:: \bar p_R(s_l) = \bar p_{R,l,i} + s_l (\bar p_{R,l,f} - \bar p_{R,l,i}),
 
     and the yaw is constant, the direction of the line. Raises ``ValueError`` for non-finite
     points or a zero-length line.
@@ -130,9 +130,9 @@ class Line:
         return self._ux, self._uy
 
     def local_project(self, x: float, y: float, u_lo: float, u_hi: float) -> tuple[float, float]:
-        """Closest point to (x, y) with u in [u_lo, u_hi]: returns (u, squared distance).
+        r"""Closest point to (x, y) with u in [u_lo, u_hi]: returns (u, squared distance).
 
-        Closed form: :math:`u = \\operatorname{clamp}((p - p_i)\\cdot\\hat t, u_{lo}, u_{hi})`.
+        Closed form: :math:`u = \operatorname{clamp}((p - p_i)\cdot\hat t, u_{lo}, u_{hi})`.
         """
         rx, ry = x - self.start[0], y - self.start[1]
         u = rx * self._ux + ry * self._uy
@@ -143,20 +143,20 @@ class Line:
 
 @dataclass(frozen=True, init=False)
 class Arc:
-    """Circular arc about ``center`` (2-D, F_W, m) of ``radius`` (m) from ``theta_start`` to
+    r"""Circular arc about ``center`` (2-D, F_W, m) of ``radius`` (m) from ``theta_start`` to
     ``theta_end`` (rad, angles of the points about the centre measured from x_W).
 
     The arc runs in the direction of ``theta_end - theta_start``: counter-clockwise (CCW) when
     it is positive, clockwise (CW) when negative; its length is
-    :math:`\\rho |\\theta_{c,f} - \\theta_{c,i}|`. With :math:`s_c \\in [0, 1]` (eq. p_c)
+    :math:`\rho |\theta_{c,f} - \theta_{c,i}|`. With :math:`s_c \in [0, 1]` (eq. p_c)
 
     .. math::
-        \\bar p_R(s_c) = \\bar p_{R,c} + \\rho
-        \\begin{bmatrix} \\cos(\\theta_{c,i} + s_c(\\theta_{c,f} - \\theta_{c,i})) \\\\
-                         \\sin(\\theta_{c,i} + s_c(\\theta_{c,f} - \\theta_{c,i})) \\end{bmatrix},
+        \bar p_R(s_c) = \bar p_{R,c} + \rho
+        \begin{bmatrix} \cos(\theta_{c,i} + s_c(\theta_{c,f} - \theta_{c,i})) \\
+                         \sin(\theta_{c,i} + s_c(\theta_{c,f} - \theta_{c,i})) \end{bmatrix},
 
-    and the yaw is the tangent, :math:`\\theta + \\pi/2` on CCW arcs and
-    :math:`\\theta - \\pi/2` on CW arcs (wrapped). Raises ``ValueError`` for non-finite
+    and the yaw is the tangent, :math:`\theta + \pi/2` on CCW arcs and
+    :math:`\theta - \pi/2` on CW arcs (wrapped). Raises ``ValueError`` for non-finite
     numbers, ``radius <= 0``, a zero sweep, or a sweep larger than a full turn (the closest
     point would not be unique along the arc).
     """
@@ -263,7 +263,7 @@ Segment = Line | Arc
 
 
 class Path:
-    """A continuous chain of :class:`Line` and :class:`Arc` segments with a speed profile.
+    r"""A continuous chain of :class:`Line` and :class:`Arc` segments with a speed profile.
 
     The arc length s (m) runs from 0 at the start of the first segment to :attr:`length` at
     the end of the last; every helper clamps s into ``[0, length]``. Consecutive segments must
@@ -271,18 +271,18 @@ class Path:
     steps).
 
     Feedforward (Sec. IV-C, "velocity and acceleration chosen to match the path's shape"),
-    with :math:`v` = ``speed``, :math:`\\hat t` the unit tangent and, on an arc of radius
-    :math:`\\rho`, direction :math:`\\sigma = \\pm 1` (CCW/CW) and centre :math:`\\bar p_{R,c}`:
+    with :math:`v` = ``speed``, :math:`\hat t` the unit tangent and, on an arc of radius
+    :math:`\rho`, direction :math:`\sigma = \pm 1` (CCW/CW) and centre :math:`\bar p_{R,c}`:
 
-    - lines: :math:`\\dot p_R = (v \\hat t, 0)`, :math:`\\ddot p_R = 0`;
+    - lines: :math:`\dot p_R = (v \hat t, 0)`, :math:`\ddot p_R = 0`;
     - arcs: the derivatives of eq. p_c rescaled to the speed :math:`v`,
-      :math:`\\dot p_R = (v \\hat t, \\sigma v / \\rho)` and the centripetal
-      :math:`\\ddot p_R = (-(v^2/\\rho)(\\bar p_R - \\bar p_{R,c})/\\rho, 0)`;
+      :math:`\dot p_R = (v \hat t, \sigma v / \rho)` and the centripetal
+      :math:`\ddot p_R = (-(v^2/\rho)(\bar p_R - \bar p_{R,c})/\rho, 0)`;
     - final line (only when the last segment is a Line, of length :math:`L_f` ending at
       :math:`s_{end}`): constant deceleration :math:`a = v^2 / (2 L_f)` over the whole line,
       so the speed reaches zero exactly at its end,
 
-      .. math:: v(s) = v \\sqrt{(s_{end} - s) / L_f}, \\qquad \\ddot{\\bar p}_R = -a \\hat t;
+      .. math:: v(s) = v \sqrt{(s_{end} - s) / L_f}, \qquad \ddot{\bar p}_R = -a \hat t;
 
     - at and after the end (s >= length): velocity and acceleration zero, pose held at the
       end.
@@ -438,7 +438,7 @@ class Path:
 
 
 class PathReference(LeafSystem):
-    """Path-following reference generator (paper Sec. IV-C), discrete at ``period``.
+    r"""Path-following reference generator (paper Sec. IV-C), discrete at ``period``.
 
     .. code-block:: text
 
@@ -464,8 +464,8 @@ class PathReference(LeafSystem):
     the point of the path closest to the robot's (x, y) among those with arc length not
     smaller than the current s, searched in the window ``[s, s + lookahead]``:
 
-    .. math:: s_{k+1} = \\arg\\min_{s \\in [s_k,\\, s_k + \\ell]}
-              \\lVert \\bar p_R(s) - \\bar p_B \\rVert ,
+    .. math:: s_{k+1} = \arg\min_{s \in [s_k,\, s_k + \ell]}
+              \lVert \bar p_R(s) - \bar p_B \rVert ,
 
     so s never decreases (the reference never moves back when the user pauses or pulls) and a
     path that passes near itself cannot make s jump to a far leg. Every output is a function of
