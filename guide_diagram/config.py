@@ -9,7 +9,6 @@ Parameters of blocks that live in other modules (terrain, camera, slope estimato
 locomotion) are defined beside those blocks and referenced here.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
@@ -80,7 +79,7 @@ class AdmittanceParams:
 
     def resolved(
         self, mass: float | None = None, inertia_zz: float | None = None
-    ) -> AdmittanceParams:
+    ) -> "AdmittanceParams":
         """A copy with mass and inertia filled in (if given) and the derived gains computed."""
         m = self.mass if self.mass is not None else mass
         izz = self.inertia_zz if self.inertia_zz is not None else inertia_zz

@@ -1,0 +1,70 @@
+"""The ``guide-dog`` command line: every subcommand calls the package, nothing more."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from guide_diagram.config import load_scenario
+    from guide_diagram.diagram import run
+
+    overrides = f"seed: {args.seed}" if args.seed is not None else None
+    scenario = load_scenario(args.scenario, overrides=overrides)
+    out = Path(args.out or Path("out") / scenario.name)
+    _, summary = run(scenario, duration=args.duration, out_dir=out)
+    print(json.dumps(summary, indent=2, sort_keys=True))
+    print(f"wrote {out}/log.npz, {out}/summary.json and figures")
+    return 1 if summary.get("fell") else 0
+
+
+def _cmd_study_analyze(args: argparse.Namespace) -> int:
+    from guide_diagram.study import write_analysis
+
+    result = write_analysis(args.data, args.out)
+    for metric, factors in result.items():
+        row = ", ".join(f"{f}: p={v['p']:.4f}" for f, v in factors.items())
+        print(f"{metric}: {row}")
+    print(f"wrote {args.out}/friedman.json, tables.md, boxplots.png")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="guide-dog", description="Slope-aware variable-admittance robot guide dog (Drake)."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run a scenario (built-in name or YAML file)")
+    sim.add_argument("scenario", help="built-in scenario name or path to a YAML file")
+    sim.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    sim.add_argument("--seed", type=int, default=None)
+    sim.add_argument("--out", default=None, help="output directory (default out/NAME)")
+    sim.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
+    sim.add_argument("--record", default=None, help="write a self-contained HTML animation")
+    sim.set_defaults(func=_cmd_simulate)
+
+    study = sub.add_parser("study", help="the L9 human-subject study")
+    study_sub = study.add_subparsers(dest="study_command", required=True)
+    analyze = study_sub.add_parser("analyze", help="Friedman analysis of study data")
+    analyze.add_argument("data", help="CSV: subject,test,control,...,interaction")
+    analyze.add_argument("--out", required=True)
+    analyze.set_defaults(func=_cmd_study_analyze)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as e:
+        print(f"guide-dog: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

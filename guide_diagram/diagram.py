@@ -1,0 +1,226 @@
+"""The guide-dog block diagram: one builder and one ``simulate`` for tests, notebooks and the CLI.
+
+::
+
+    PathReference ──p_R, dp_R, ddp_R──► VariableAdmittance ──u (F_B)──► base ──p_B──┐
+         ▲                                  ▲   ▲    ▲ c_k, c_d                     │
+         │                        w_hat (F_B)│   │ EnergyTank ◄── SlopeScheduler ◄── slope
+         └──────────────────────────── p_B ─┼───┴──────────────────────────────────┘
+                                            └── DiscreteLowPass ◄── wrench source
+
+``locomotion: ideal``: the base is :class:`~guide_diagram.ideal_base.IdealBase` (it follows
+u exactly) and the wrench fed to the low-pass is the applied external wrench itself (the
+scripted wrench), as DESIGN.md specifies for the fast mode. ``slope_source: profile``
+reads phi from the scenario as a function of the reference arc length.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, VectorLogSink
+
+from guide_diagram.admittance import VariableAdmittance
+from guide_diagram.config import AdmittanceParams, Scenario
+from guide_diagram.ideal_base import IdealBase
+from guide_diagram.observer import DiscreteLowPass
+from guide_diagram.path import Path, PathReference
+from guide_diagram.policies import SlopeScheduler
+from guide_diagram.scripted_wrench import ScriptedWrench
+from guide_diagram.slope_profile import SlopeProfile
+from guide_diagram.tank import EnergyTank
+
+#: Sampling period of every logged signal [s] (log.npz is at 100 Hz).
+LOG_PERIOD = 0.01
+
+
+@dataclass
+class GuideDiagram:
+    """A built diagram and what ``simulate`` needs to run and log it."""
+
+    diagram: Diagram
+    scenario: Scenario
+    admittance_params: AdmittanceParams
+    path: Path
+    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+
+
+def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
+    """The scenario's admittance parameters with M read from the robot model where unset."""
+    params = scenario.admittance
+    if params.mass is None or params.inertia_zz is None:
+        from guide_diagram.robot import mass_and_inertia_zz
+
+        mass, inertia_zz = mass_and_inertia_zz()
+        return params.resolved(mass, inertia_zz)
+    return params.resolved()
+
+
+def _add_loggers(builder: DiagramBuilder, ports: dict[str, OutputPort]) -> dict[str, VectorLogSink]:
+    loggers = {}
+    for key, port in ports.items():
+        logger = LogVectorOutput(port, builder, publish_period=LOG_PERIOD)
+        logger.set_name(f"log_{key}")
+        loggers[key] = logger
+    return loggers
+
+
+def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
+    """Wire the closed loop of DESIGN.md for ``scenario`` (validated first)."""
+    scenario.validate()
+    if scenario.locomotion != "ideal":
+        raise ValueError(
+            f"locomotion {scenario.locomotion!r} is not available yet in this build; "
+            "use locomotion: ideal"
+        )
+    if scenario.slope_source == "camera":
+        raise ValueError(
+            f"slope_source {scenario.slope_source!r} needs the camera pipeline, which "
+            "locomotion: ideal does not provide yet; use slope_source: profile"
+        )
+    adm = resolve_admittance(scenario)
+    period = scenario.control_period
+    path = scenario.path.build()
+
+    builder = DiagramBuilder()
+    reference = builder.AddNamedSystem("path_reference", PathReference(path, period=period))
+    scheduler = builder.AddNamedSystem(
+        "slope_scheduler",
+        SlopeScheduler(scenario.stiffness_policy, scenario.damping_policy, scenario.policy),
+    )
+    tank = builder.AddNamedSystem("energy_tank", EnergyTank(scenario.tank, adm, period=period))
+    admittance = builder.AddNamedSystem(
+        "admittance", VariableAdmittance(adm, period=period, initial_pose=scenario.start_pose)
+    )
+    low_pass = builder.AddNamedSystem(
+        "wrench_low_pass",
+        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
+    )
+
+    # Base (ideal: exact tracking of u) and the external wrench.
+    base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
+    wrench = builder.AddNamedSystem("scripted_wrench", ScriptedWrench(scenario.scripted_wrench))
+    robot_pose = base.GetOutputPort("robot_pose")
+    builder.Connect(admittance.GetOutputPort("velocity_command"),
+                    base.GetInputPort("velocity_command"))
+    builder.Connect(wrench.GetOutputPort("wrench"), low_pass.GetInputPort("raw"))
+
+    # Slope.
+    profile = builder.AddNamedSystem("slope_profile", SlopeProfile(scenario.slope_profile))
+    builder.Connect(reference.GetOutputPort("arc_length"), profile.GetInputPort("arc_length"))
+    slope = profile.GetOutputPort("slope")
+    builder.Connect(slope, scheduler.GetInputPort("slope"))
+
+    # Admittance loop.
+    builder.Connect(robot_pose, reference.GetInputPort("robot_pose"))
+    builder.Connect(robot_pose, admittance.GetInputPort("robot_pose"))
+    for name in ("reference_pose", "reference_velocity", "reference_acceleration"):
+        builder.Connect(reference.GetOutputPort(name), admittance.GetInputPort(name))
+    builder.Connect(low_pass.GetOutputPort("filtered"), admittance.GetInputPort("wrench"))
+    builder.Connect(tank.GetOutputPort("stiffness_scale"),
+                    admittance.GetInputPort("stiffness_scale"))
+    builder.Connect(scheduler.GetOutputPort("damping_scale"),
+                    admittance.GetInputPort("damping_scale"))
+    builder.Connect(scheduler.GetOutputPort("damping_scale"), tank.GetInputPort("damping_scale"))
+    builder.Connect(scheduler.GetOutputPort("requested_stiffness_scale"),
+                    tank.GetInputPort("requested_stiffness_scale"))
+    builder.Connect(admittance.GetOutputPort("pose_error"), tank.GetInputPort("pose_error"))
+    builder.Connect(admittance.GetOutputPort("velocity_error"),
+                    tank.GetInputPort("velocity_error"))
+
+    fell = builder.AddNamedSystem("fell_flag", ConstantVectorSource([0.0]))
+    loggers = _add_loggers(builder, {
+        "p_B": robot_pose,
+        "p_R": reference.GetOutputPort("reference_pose"),
+        "dp_R": reference.GetOutputPort("reference_velocity"),
+        "s": reference.GetOutputPort("arc_length"),
+        "p_C": admittance.GetOutputPort("compliant_pose"),
+        "dp_C": admittance.GetOutputPort("compliant_velocity"),
+        "v_B": base.GetOutputPort("base_velocity"),
+        "u": admittance.GetOutputPort("velocity_command"),
+        "w_hat": low_pass.GetOutputPort("filtered"),
+        "w_true": wrench.GetOutputPort("wrench"),
+        "phi_hat": slope,
+        "phi_true": slope,
+        "c_k": tank.GetOutputPort("stiffness_scale"),
+        "c_d": scheduler.GetOutputPort("damping_scale"),
+        "tank": tank.GetOutputPort("energy"),
+        "storage": admittance.GetOutputPort("storage"),
+        "fell_flag": fell.get_output_port(),
+    })
+    diagram = builder.Build()
+    diagram.set_name(f"guide_dog[{scenario.name}]")
+    return GuideDiagram(diagram, scenario, adm, path, loggers)
+
+
+def _collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
+    logs: dict[str, np.ndarray] = {}
+    t = None
+    for key, logger in built.loggers.items():
+        log = logger.FindLog(context)
+        data = log.data().T.copy()
+        if t is None:
+            t = log.sample_times().copy()
+        logs[key] = data[:, 0] if data.shape[1] == 1 else data
+    logs["t"] = t
+    logs["fell"] = np.array(bool(np.any(logs.pop("fell_flag") > 0.5)))
+    return logs
+
+
+def run(
+    scenario: Scenario,
+    duration: float | None = None,
+    out_dir: str | FilePath | None = None,
+    meshcat=None,
+) -> tuple[dict[str, np.ndarray], dict]:
+    """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
+
+    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures.
+    """
+    from guide_diagram.metrics import summarize
+
+    duration = scenario.duration if duration is None else float(duration)
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0 (got {duration})")
+    built = build_guide_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    simulator.set_target_realtime_rate(0.0)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall_time_s = time.perf_counter() - start
+    logs = _collect_logs(built, simulator.get_context())
+    summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
+    if out_dir is not None:
+        write_outputs(built, logs, summary, FilePath(out_dir))
+    return logs, summary
+
+
+def simulate(
+    scenario: Scenario,
+    duration: float | None = None,
+    out_dir: str | FilePath | None = None,
+    meshcat=None,
+) -> dict[str, np.ndarray]:
+    """Run ``scenario`` and return the logs of ``log.npz`` as a dict (see :func:`run`)."""
+    logs, _ = run(scenario, duration=duration, out_dir=out_dir, meshcat=meshcat)
+    return logs
+
+
+def write_outputs(
+    built: GuideDiagram, logs: dict[str, np.ndarray], summary: dict, out_dir: FilePath
+) -> None:
+    """``log.npz``, ``summary.json`` and the scenario's figures in ``out_dir``."""
+    from guide_diagram import plots
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    arrays = {k: v for k, v in logs.items() if isinstance(v, np.ndarray)}
+    np.savez_compressed(out_dir / "log.npz", **arrays)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    plots.plot_run(built, logs, out_dir)
