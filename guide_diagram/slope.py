@@ -1,0 +1,225 @@
+"""Terrain slope estimation from the front depth camera (paper Sec. V).
+
+"The estimate of phi is obtained by applying RANSAC plane fitting to the point cloud
+from the robot's front depth camera. For real-time execution, the cloud is downsampled
+by a factor of 25, and RANSAC is applied with a 0.01 m inlier threshold. The plane
+normal is extracted in F_W, transformed into F_B, conditioned upwards, and projected
+onto the sagittal plane x_B z_B. The slope angle phi is then computed using atan2 on the
+projected components. [...] a deadband sets phi = 0 below 0.025 rad."
+
+Choice where the paper is ambiguous: "transformed into F_B" is read as the
+gravity-aligned heading frame H (the yaw of F_B only, DESIGN.md), so that body pitch
+and roll, which the camera pose already accounts for, do not bias phi; phi is then the
+inclination of the terrain along the robot's heading, positive uphill:
+
+.. math::
+
+    n_W = R_{WC}\\, n_C, \\qquad n_H = R_z(-\\psi)\\, n_W, \\qquad
+    n_H \\leftarrow \\operatorname{sign}(n_{H,z})\\, n_H, \\qquad
+    \\phi = \\operatorname{atan2}(-n_{H,x},\\; n_{H,z}),
+    \\qquad \\phi \\leftarrow 0 \\text{ if } |\\phi| < \\phi_{db}.
+
+The pure function :func:`estimate_slope` does the work; :class:`SlopeEstimator` is the
+10 Hz LeafSystem around it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.perception import PointCloud
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+
+@dataclass
+class SlopeParams:
+    """RANSAC slope estimator parameters (paper Sec. V).
+
+    Attributes:
+        downsample: keep every ``downsample``-th finite point (paper: 25).
+        inlier_threshold: RANSAC inlier distance to the plane (m; paper: 0.01).
+        deadband: |phi| below this reads 0 (rad; paper: 0.025).
+        ransac_n: points per RANSAC hypothesis (3 defines a plane).
+        iterations: RANSAC iterations.
+        seed: open3d random seed, set before every fit (which runs on one thread) so
+            results are reproducible.
+        min_points: fewest points after downsampling, and fewest plane inliers, for a
+            valid estimate (with 160 x 120 images about 768 points remain).
+    """
+
+    downsample: int = 25
+    inlier_threshold: float = 0.01
+    deadband: float = 0.025
+    ransac_n: int = 3
+    iterations: int = 100
+    seed: int = 0
+    min_points: int = 30
+
+    def validate(self) -> SlopeParams:
+        """Raises ValueError naming the field and the rule; returns self."""
+        for name in ("downsample", "iterations", "seed", "ransac_n", "min_points"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an int, got {value!r}")
+        if self.downsample < 1:
+            raise ValueError(f"downsample must be >= 1, got {self.downsample}")
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if self.ransac_n < 3:
+            raise ValueError(f"ransac_n must be >= 3, got {self.ransac_n}")
+        if self.min_points < self.ransac_n:
+            raise ValueError(
+                f"min_points must be >= ransac_n, got {self.min_points} < {self.ransac_n}"
+            )
+        if not (math.isfinite(self.inlier_threshold) and self.inlier_threshold > 0.0):
+            raise ValueError(f"inlier_threshold must be > 0, got {self.inlier_threshold}")
+        if not (math.isfinite(self.deadband) and 0.0 <= self.deadband < math.pi / 2):
+            raise ValueError(f"deadband must be in [0, pi/2), got {self.deadband}")
+        return self
+
+
+def _open3d():
+    # Imported on first use: open3d is heavy and needs libusb at import time.
+    import open3d
+
+    return open3d
+
+
+def slope_from_normal(n_W: ArrayLike, yaw: float, deadband: float = 0.0) -> float:
+    """phi (rad) of a plane with normal ``n_W`` (either sign) along the heading ``yaw``.
+
+    The normal is rotated by -yaw about z_W into the heading frame, made upward, and
+    phi = atan2(-n_x, n_z) (the sagittal components); |phi| < ``deadband`` gives 0.
+    """
+    n_W = np.asarray(n_W, float)
+    c, s = math.cos(yaw), math.sin(yaw)
+    n_x = c * n_W[0] + s * n_W[1]
+    n_z = n_W[2]
+    if n_z < 0.0:
+        n_x, n_z = -n_x, -n_z
+    phi = math.atan2(-n_x, n_z)
+    return 0.0 if abs(phi) < deadband else phi
+
+
+def estimate_slope(
+    points_C: ArrayLike,
+    X_WC: RigidTransform,
+    yaw: float,
+    params: SlopeParams | None = None,
+) -> tuple[float, bool]:
+    """Slope phi (rad) of the dominant plane in a camera point cloud, along the heading.
+
+    Args:
+        points_C: N x 3 points in the camera frame C (Drake convention: +z optical axis,
+            +x right, +y down), m. Non-finite rows (invalid pixels) are dropped.
+        X_WC: camera pose in the world. Only its rotation is used (gravity direction);
+            on the robot it comes from the state estimate.
+        yaw: heading of the base (rad), defines the sagittal plane.
+        params: :class:`SlopeParams`.
+
+    Returns:
+        (phi, ok). phi positive uphill, 0 inside the deadband. ``ok`` is False (and phi
+        0.0) when fewer than ``min_points`` points remain after downsampling, or RANSAC
+        finds no plane with ``min_points`` inliers. Never raises on bad clouds.
+    """
+    params = params or SlopeParams()
+    try:
+        P = np.asarray(points_C, dtype=float)
+    except (TypeError, ValueError):
+        return 0.0, False
+    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] == 0 or not math.isfinite(yaw):
+        return 0.0, False
+    P = P[np.isfinite(P).all(axis=1)][:: params.downsample]
+    if P.shape[0] < params.min_points:
+        return 0.0, False
+    o3d = _open3d()
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.ascontiguousarray(P)))
+    # open3d runs RANSAC iterations on several threads drawing from one generator, so
+    # a seed alone does not make it reproducible (measured: 3 different results in 50
+    # calls on 2 threads); one thread does, and costs nothing on 768 points.
+    threads = o3d.utility.get_max_threads()
+    o3d.utility.set_max_threads(1)
+    o3d.utility.random.seed(params.seed)
+    try:
+        plane, inliers = cloud.segment_plane(
+            params.inlier_threshold, params.ransac_n, params.iterations
+        )
+    except RuntimeError:
+        return 0.0, False
+    finally:
+        o3d.utility.set_max_threads(threads)
+    n_C = np.asarray(plane, float).reshape(4)[:3]
+    norm = float(np.linalg.norm(n_C))
+    if len(inliers) < params.min_points or not math.isfinite(norm) or norm < 1e-9:
+        return 0.0, False
+    n_W = X_WC.rotation().matrix() @ (n_C / norm)
+    return slope_from_normal(n_W, yaw, params.deadband), True
+
+
+class SlopeEstimator(LeafSystem):
+    """Periodic RANSAC slope estimate from the depth camera's point cloud (paper Sec. V).
+
+    @system
+    name: SlopeEstimator
+    input_ports:
+    - point_cloud
+    - camera_pose
+    - robot_pose
+    output_ports:
+    - slope
+    - valid
+    @endsystem
+
+    - ``point_cloud``: PointCloud (abstract) in the camera frame C, e.g. from
+      ``DepthImageToPointCloud``. Connect it straight to the sensor (no ZeroOrderHold):
+      it is evaluated inside this system's periodic event, so the camera renders at
+      this system's rate, from the state at the event time.
+    - ``camera_pose``: RigidTransform X_WC (abstract); only its rotation is used.
+    - ``robot_pose``: (x, y, yaw) of the base in F_W (m, m, rad); only yaw is used.
+    - ``slope``: phi (rad), discrete state, positive uphill along the heading.
+    - ``valid``: 1.0 when the last update produced a plane, else 0.0.
+
+    Every ``period`` seconds (from t = 0) :func:`estimate_slope` runs on the inputs.
+    When it succeeds, ``slope`` takes the new phi and ``valid`` 1; otherwise ``slope``
+    keeps its last good value (0 until the first success) and ``valid`` is 0.
+    """
+
+    def __init__(self, params: SlopeParams | None = None, period: float = 0.1) -> None:
+        super().__init__()
+        self._params = (params or SlopeParams()).validate()
+        if not (math.isfinite(period) and period > 0.0):
+            raise ValueError(f"period must be > 0, got {period}")
+        self._point_cloud_port = self.DeclareAbstractInputPort(
+            "point_cloud", AbstractValue.Make(PointCloud())
+        )
+        self._camera_pose_port = self.DeclareAbstractInputPort(
+            "camera_pose", AbstractValue.Make(RigidTransform())
+        )
+        self._robot_pose_port = self.DeclareVectorInputPort("robot_pose", 3)
+        self._slope_index = self.DeclareDiscreteState(1)
+        self._valid_index = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self._slope_port = self.DeclareStateOutputPort("slope", self._slope_index)
+        self._valid_port = self.DeclareStateOutputPort("valid", self._valid_index)
+
+    @property
+    def params(self) -> SlopeParams:
+        return self._params
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        cloud = self._point_cloud_port.Eval(context)
+        X_WC = self._camera_pose_port.Eval(context)
+        yaw = float(self._robot_pose_port.Eval(context)[2])
+        phi, ok = estimate_slope(cloud.xyzs().T, X_WC, yaw, self._params)
+        if ok:
+            discrete_state.get_mutable_vector(self._slope_index).SetAtIndex(0, phi)
+            discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 1.0)
+        else:
+            discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 0.0)
