@@ -1,0 +1,459 @@
+"""Momentum-based estimator of the external wrench on the robot (paper Sec. IV-D).
+
+The estimator extends the generalized-momentum observer to the centroidal momentum of the
+whole robot (linear momentum and angular momentum about the centre of mass, CoM):
+
+.. math::
+
+    \\hat w_{com}(t) = K_o \\Big( \\mu(q, v) - \\mu(0)
+        - \\int_0^t \\big( h(q, \\tau) + \\hat w_{com}(\\sigma) \\big) d\\sigma \\Big),
+
+    h = \\begin{bmatrix} m\\, g_W \\\\ 0 \\end{bmatrix}
+        + \\sum_{i \\in \\text{stance}}
+          \\begin{bmatrix} f_i \\\\ (p_{WF_i} - p_{WG}) \\times f_i \\end{bmatrix},
+
+with :math:`g_W = (0, 0, -9.81)` m/s² the gravity vector in F_W (the paper's ":math:`-mg`"
+with g pointing up), :math:`p_{WG}` the CoM, :math:`p_{WF_i}` the contact point of stance foot i
+and :math:`f_i` its ground reaction force in F_W.
+
+Why no extra term for the moving CoM: for the angular momentum :math:`k_P` about a point P
+moving with velocity :math:`v_P`, :math:`\\dot k_P = \\tau_P - v_P \\times m v_G`. For P the CoM
+G itself the cross term vanishes (:math:`v_G \\times m v_G = 0`), so taking mu about the
+*current* CoM at every tick (Drake's ``CalcSpatialMomentumInWorldAboutPoint`` at
+``CalcCenterOfMassPositionInWorld``) makes :math:`\\dot \\mu = h + w_{ext}` exact, with
+:math:`w_{ext}` the external wrench about the CoM. (About a world-fixed point the cross term
+would have to be added to h.)
+
+Ground reaction forces (after Fink et al. 2020). The rows of the equations of motion
+:math:`M \\dot v + C(q, v) v = \\tau_g(q) + B u + \\sum J^T f` that belong to the three
+joints of stance leg i involve only that foot's force, through the 3×3 block
+:math:`J_i` of its translational Jacobian with respect to the leg's joint speeds:
+
+.. math::
+
+    J_i^T f_i = M_i \\dot v + C_i(q, v) v - \\tau_{g,i}(q) - \\tau_i .
+
+The commanded (already saturated) joint torques :math:`\\tau_i` are used as the applied ones.
+*Choice:* the inertial term :math:`M_i \\dot v` is dropped (it needs accelerations, which a
+real robot only has by differentiating noisy velocities, and the legs are light); the
+gravity term is always kept; the Coriolis/centripetal term :math:`C_i v` is optional
+(``include_leg_bias``, off by default; it costs one ``CalcBiasTerm`` per tick). The 3×3
+system is solved exactly when :math:`|\\det J_i| > 10^{-5}` m³ (a bent leg of 0.3 m segments
+has about 10^{-2}) and, near a singular (straight-knee) configuration, as damped least squares
+:math:`f_i = (J_i J_i^T + \\lambda^2 I)^{-1} J_i b` with :math:`\\lambda = 0.02` m, which keeps
+the force bounded (about :math:`|b| / 2\\lambda`).
+
+The contact point of a foot is taken ``foot_contact_offset`` metres below the origin of the
+foot frame ``{leg}_FOOT`` along -z_W (0 when the frame is already at the sole; the sphere
+radius when it is at the centre of a spherical foot).
+
+Discretisation (period dt, 1 kHz by default). With the estimate of the momentum integral
+:math:`\\rho_k = \\mu(0) + \\sum_{j<k} dt\\,(h_j + \\hat w_j)` the update at :math:`t_k` is
+
+.. math::
+
+    \\hat w_k = K_o (\\mu_k - \\rho_k), \\qquad \\rho_{k+1} = \\rho_k + dt\\,(h_k + \\hat w_k),
+
+with :math:`\\rho_0 = \\mu(0)` set at the first tick. The forward-Euler integral of
+h over :math:`[t_k, t_{k+1})` matches a discrete plant stepped with the torques of
+:math:`t_k`. For a true wrench :math:`w` this gives the linear recursion
+:math:`\\hat w_{k+1} = (I - dt K_o) \\hat w_k + dt K_o w_k` (see
+:func:`observer_linear_model`), i.e. :math:`\\hat w_k = w (1 - (1 - dt K_o)^k)` for a
+step, which is :math:`w (1 - e^{-K_o t})` up to :math:`O(dt)`. For :math:`K_o = 5`: -3 dB at
+5/(2π) ≈ 0.80 Hz, 98 % settling ln(50)/5 = 0.7824 s (paper Sec. V).
+
+Orders and frames.
+``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first, as the paper builds w_hat from "the
+first two linear components and the last torque component"; note that Drake's SpatialForce
+is [torque; force]), in F_W, torque about the CoM, N and N·m.
+``wrench`` is :math:`(f_x, f_y, \\tau_z)` "transformed into F_B": the torque is moved to the
+origin of F_B (the robot's geometric centre of eq. 1), :math:`\\tau_B = \\tau_G + (p_{WG} -
+p_{WB}) \\times f`, and the vector is expressed in the gravity-aligned heading frame of F_B
+(yaw of the base only). *Choice:* the admittance maps w_hat back to F_W by the yaw alone, so
+the yaw-only frame makes that round trip exact on slopes too (with the full R_WB a pitched
+body would mix f_z into f_x); it is the same heading frame as the slope estimator's.
+:func:`planar_wrench_in_heading_frame` applies the same transformation to the ground truth.
+
+The observer reads only q, v (the plant state, which a real robot estimates), the commanded
+joint torques and the stance flags of the gait schedule; never contact results or the
+applied handle force.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
+from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
+from pydrake.systems.primitives import LinearSystem
+
+LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")
+_SINGULAR_DET = 1e-5  # |det J| below which a leg counts as singular [m^3]
+_DAMPING_SQ = 4e-4  # lambda^2 of the damped least-squares fallback, lambda = 0.02 m [m^2]
+
+
+class _HasGain(Protocol):
+    gain: float
+
+
+# --------------------------------------------------------------------------------------
+# Pure functions (no Context).
+# --------------------------------------------------------------------------------------
+
+
+def observer_step(
+    momentum_estimate: np.ndarray,
+    momentum: np.ndarray,
+    h: np.ndarray,
+    gain: float | np.ndarray,
+    period: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One tick of the discrete observer.
+
+    .. math::
+
+        \\hat w_k = K_o (\\mu_k - \\rho_k), \\qquad \\rho_{k+1} = \\rho_k + dt (h_k + \\hat w_k)
+
+    Args:
+        momentum_estimate: rho_k (6), the integral estimate of the momentum [N·s; N·m·s].
+        momentum: mu_k (6), the measured centroidal momentum, same order.
+        h: h_k (6), the modelled rate of change of mu (gravity + ground reactions) [N; N·m].
+        gain: K_o, a scalar or the 6 diagonal entries [1/s].
+        period: dt [s].
+
+    Returns:
+        (w_k, rho_{k+1}), each of size 6.
+    """
+    w = gain * (momentum - momentum_estimate)
+    return w, momentum_estimate + period * (h + w)
+
+
+def foot_force_from_torques(
+    J_leg: np.ndarray,
+    tau_leg: np.ndarray,
+    tau_g_leg: np.ndarray,
+    bias_leg: np.ndarray | None = None,
+) -> np.ndarray:
+    """Ground reaction force on a stance foot from its leg's joint torques (quasi-static).
+
+    Solves :math:`J^T f = b = C v - \\tau_g - \\tau` (C v omitted when ``bias_leg`` is None),
+    exactly when :math:`|\\det J| > 10^{-5}` m³, else by damped least squares
+    :math:`f = (J J^T + \\lambda^2 I)^{-1} J b`, :math:`\\lambda = 0.02` m.
+
+    Args:
+        J_leg: 3×3 translational Jacobian of the foot contact point in F_W with respect to
+            the leg's three joint speeds [m/rad].
+        tau_leg: applied joint torques of the leg (3) [N·m].
+        tau_g_leg: generalized gravity forces of the leg's joints (3), Drake's sign
+            (right-hand side of the equations of motion) [N·m].
+        bias_leg: optional C(q, v) v of the leg's joints (3) [N·m].
+
+    Returns:
+        f (3), the force the ground exerts on the foot, in F_W [N].
+    """
+    b = -tau_leg - tau_g_leg
+    if bias_leg is not None:
+        b = b + bias_leg
+    if abs(_det3(J_leg)) > _SINGULAR_DET:
+        return np.linalg.solve(J_leg.T, b)
+    A = J_leg @ J_leg.T + _DAMPING_SQ * np.eye(3)
+    return np.linalg.solve(A, J_leg @ b)
+
+
+def _det3(J: np.ndarray) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = J.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def wrench_about_point(p_WP: np.ndarray, p_WF: np.ndarray, f_W: np.ndarray) -> np.ndarray:
+    """Wrench [force; torque about P] (6) of point forces f_W (n×3) applied at p_WF (n×3)."""
+    p_WF = np.reshape(p_WF, (-1, 3))
+    f_W = np.reshape(f_W, (-1, 3))
+    out = np.zeros(6)
+    out[:3] = f_W.sum(axis=0)
+    out[3:] = np.cross(p_WF - p_WP, f_W).sum(axis=0)
+    return out
+
+
+def planar_wrench_in_heading_frame(
+    force_W: np.ndarray, torque_W: np.ndarray, yaw: float
+) -> np.ndarray:
+    """(f_x, f_y, tau_z) of a wrench in the gravity-aligned heading frame of yaw ``yaw``.
+
+    ``torque_W`` must already be taken about the point the planar wrench refers to (the origin
+    of F_B for w_hat and w_true). Rotating about z_W leaves tau_z unchanged.
+
+    .. math::
+
+        \\begin{bmatrix} f_x \\\\ f_y \\end{bmatrix}_H = R_z(\\psi)^T
+        \\begin{bmatrix} f_x \\\\ f_y \\end{bmatrix}_W
+    """
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [c * force_W[0] + s * force_W[1], -s * force_W[0] + c * force_W[1], torque_W[2]]
+    )
+
+
+def yaw_of_rotation(R_WB: np.ndarray) -> float:
+    """Heading angle of F_B: the yaw of its x axis projected on the horizontal plane [rad]."""
+    return float(np.arctan2(R_WB[1, 0], R_WB[0, 0]))
+
+
+def observer_linear_model(gain: float | Sequence[float] = 5.0, period: float = 0.001):
+    """Discrete state-space model of the observer from the true to the estimated wrench.
+
+    .. math::
+
+        x_{k+1} = (I - dt K_o) x_k + dt K_o w_k, \\qquad \\hat w_k = x_k
+
+    (6 inputs, 6 states, 6 outputs; exact for the :class:`MomentumObserver` update on a
+    plant whose h is modelled exactly). Returned as a Drake ``LinearSystem`` with
+    ``time_period = period``, for Bode plots and ``Linearize``-style analysis.
+    """
+    K = np.diag(np.broadcast_to(np.asarray(gain, dtype=float), (6,)))
+    _check_gain(np.diag(K), period)
+    A = np.eye(6) - period * K
+    B = period * K
+    return LinearSystem(A, B, np.eye(6), np.zeros((6, 6)), period)
+
+
+def _check_gain(gain: np.ndarray, period: float) -> None:
+    if not period > 0:
+        raise ValueError(f"period must be > 0 (got {period})")
+    if np.any(~np.isfinite(gain)) or np.any(gain <= 0):
+        raise ValueError(f"gain must be > 0 (got {gain})")
+    if np.any(gain * period >= 1.0):
+        raise ValueError(
+            f"gain * period must be < 1 for a monotone discrete response (got {gain * period})"
+        )
+
+
+# --------------------------------------------------------------------------------------
+# LeafSystem.
+# --------------------------------------------------------------------------------------
+
+
+class MomentumObserver(LeafSystem):
+    """External wrench from the centroidal momentum, joint torques and stance flags.
+
+    .. pydrake_system::
+
+        name: MomentumObserver
+        input_ports:
+        - state
+        - joint_torques
+        - stance
+        output_ports:
+        - wrench_com
+        - wrench
+
+    ::
+
+        @system
+        name: MomentumObserver
+        input_ports:
+        - state          (q, v of the plant, size num_multibody_states)
+        - joint_torques  (commanded, saturated; actuator order, size num_actuated_dofs)
+        - stance         (4 flags LF RF LH RH, > 0.5 = stance)
+        output_ports:
+        - wrench_com     ([f_W; tau_G_W], 6: N, N·m about the CoM)
+        - wrench         ((f_x, f_y, tau_z) in the heading frame of F_B, 3: N, N·m at O_B)
+        @endsystem
+
+    Discrete at ``period`` (1 kHz default, first tick at t = 0), state groups ``wrench_com``
+    (6), ``momentum_estimate`` rho (6), ``wrench`` (3) and an ``initialized`` flag (1); the
+    outputs are state. The first tick sets rho_0 = mu of the state it reads (not an
+    initialization event: a discrete MultibodyPlant with sampled output ports, Drake's
+    default, hands a consumer's update at t_k the state x_{k+1}, while an initialization
+    event sees x_0, which would leave a step of K_o dt m g in the estimate).
+    See the module docstring for the equations and choices.
+
+    Args:
+        plant: the finalized MultibodyPlant whose state feeds ``state``; the observer keeps
+            its own plant context for kinematics.
+        params: an object with a ``gain`` attribute (``config.ObserverParams``) or the gain
+            K_o itself as a number [1/s] (K_o = gain · I6).
+        period: update period [s].
+        base_body: name of the floating base body (F_B).
+        legs: leg prefixes in the order of the ``stance`` flags; joints ``{leg}_{joint}`` for
+            ``joint_names``, foot frames ``{leg}_FOOT``. Empty: a free body, h = m g only.
+        foot_contact_offset: contact point below the foot frame origin along -z_W [m].
+        include_leg_bias: add the legs' Coriolis/centripetal torques to the force
+            reconstruction.
+        model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
+            default the instance of ``base_body``.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        params: _HasGain | float = 5.0,
+        period: float = 0.001,
+        *,
+        base_body: str = "base",
+        legs: Sequence[str] = LEGS,
+        joint_names: Sequence[str] = LEG_JOINTS,
+        foot_contact_offset: float = 0.0,
+        include_leg_bias: bool = False,
+        model_instances: Sequence[ModelInstanceIndex] | None = None,
+    ) -> None:
+        super().__init__()
+        if hasattr(params, "validate"):
+            params.validate()
+        gain = np.asarray(params if np.isscalar(params) else params.gain, dtype=float)
+        gain = np.array(np.broadcast_to(gain, (6,)))
+        _check_gain(gain, period)
+        if not plant.is_finalized():
+            raise ValueError("plant must be finalized")
+        if not np.isfinite(foot_contact_offset) or foot_contact_offset < 0:
+            raise ValueError(f"foot_contact_offset must be >= 0 (got {foot_contact_offset})")
+        self._gain = gain
+        self._period = float(period)
+        self._plant = plant
+        self._plant_context = plant.CreateDefaultContext()
+        self._include_leg_bias = bool(include_leg_bias)
+        self._base = plant.GetBodyByName(base_body)
+        if model_instances is None:
+            model_instances = [self._base.model_instance()]
+        self._instances = list(model_instances)
+        self._mass = plant.CalcTotalMass(self._plant_context, self._instances)
+        if not self._mass > 0:
+            raise ValueError(f"model_instances must hold a positive mass (got {self._mass})")
+        self._mg_W = self._mass * plant.gravity_field().gravity_vector()
+        self._world = plant.world_frame()
+        self._foot_offset_W = np.array([0.0, 0.0, -float(foot_contact_offset)])
+
+        # Index maps: leg joint -> velocity index and -> actuator index.
+        B = plant.MakeActuationMatrix()  # nv × nu permutation
+        self._legs = tuple(legs)
+        self._feet = []
+        v_idx = np.zeros((len(self._legs), len(joint_names)), dtype=int)
+        u_idx = np.zeros_like(v_idx)
+        for i, leg in enumerate(self._legs):
+            self._feet.append(plant.GetFrameByName(f"{leg}_FOOT"))
+            for j, jn in enumerate(joint_names):
+                joint = plant.GetJointByName(f"{leg}_{jn}")
+                if joint.num_velocities() != 1:
+                    raise ValueError(f"joint {leg}_{jn} must have one velocity")
+                v_idx[i, j] = joint.velocity_start()
+                cols = np.flatnonzero(B[v_idx[i, j]])
+                if cols.size != 1:
+                    raise ValueError(f"joint {leg}_{jn} must have exactly one actuator")
+                u_idx[i, j] = cols[0]
+        self._v_idx = v_idx
+        self._u_idx = u_idx
+
+        nx = plant.num_multibody_states()
+        self._state_port = self.DeclareVectorInputPort("state", nx)
+        self._torque_port = self.DeclareVectorInputPort(
+            "joint_torques", plant.num_actuated_dofs()
+        )
+        self._stance_port = self.DeclareVectorInputPort("stance", max(len(self._legs), 1))
+
+        self._w_index = self.DeclareDiscreteState(6)
+        self._rho_index = self.DeclareDiscreteState(6)
+        self._wrench_index = self.DeclareDiscreteState(3)
+        self._init_index = self.DeclareDiscreteState(1)  # 0 until the first tick
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("wrench_com", self._w_index)
+        self.DeclareStateOutputPort("wrench", self._wrench_index)
+
+    # -- accessors -------------------------------------------------------------------
+    @property
+    def mass(self) -> float:
+        """Total mass of the robot m [kg]."""
+        return self._mass
+
+    @property
+    def gain(self) -> np.ndarray:
+        """Diagonal of K_o (6) [1/s]."""
+        return self._gain.copy()
+
+    @property
+    def period(self) -> float:
+        return self._period
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_joint_torques_input_port(self):
+        return self._torque_port
+
+    def get_stance_input_port(self):
+        return self._stance_port
+
+    # -- model terms (also usable without a system Context) ---------------------------
+    def calc_momentum_and_h(
+        self, x: np.ndarray, u: np.ndarray, stance: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x.
+
+        ``u`` are the joint torques in actuator order, ``stance`` the flags. Uses (and
+        overwrites) the observer's own plant context.
+        """
+        plant, ctx = self._plant, self._plant_context
+        plant.SetPositionsAndVelocities(ctx, x)
+        p_WG = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p_WG)
+        mu = np.concatenate((L.translational(), L.rotational()))
+        h = np.zeros(6)
+        h[:3] = self._mg_W
+        stance_legs = [i for i in range(len(self._legs)) if stance[i] > 0.5]
+        if stance_legs:
+            tau_g = plant.CalcGravityGeneralizedForces(ctx)
+            bias = plant.CalcBiasTerm(ctx) if self._include_leg_bias else None
+            for i in stance_legs:
+                foot = self._feet[i]
+                X_WF = foot.CalcPoseInWorld(ctx)
+                p_FC = X_WF.rotation().inverse().multiply(self._foot_offset_W)
+                J = plant.CalcJacobianTranslationalVelocity(
+                    ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
+                )
+                vi = self._v_idx[i]
+                f = foot_force_from_torques(
+                    J[:, vi], u[self._u_idx[i]], tau_g[vi], None if bias is None else bias[vi]
+                )
+                p_WC = X_WF.translation() + self._foot_offset_W
+                h[:3] += f
+                h[3:] += np.cross(p_WC - p_WG, f)
+        return mu, h, p_WG
+
+    def _planar_wrench(self, w: np.ndarray, p_WG: np.ndarray) -> np.ndarray:
+        X_WB = self._plant.EvalBodyPoseInWorld(self._plant_context, self._base)
+        torque_B = w[3:] + np.cross(p_WG - X_WB.translation(), w[:3])
+        yaw = yaw_of_rotation(X_WB.rotation().matrix())
+        return planar_wrench_in_heading_frame(w[:3], torque_B, yaw)
+
+    # -- events -----------------------------------------------------------------------
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
+        x = self._state_port.Eval(context)
+        u = self._torque_port.Eval(context)
+        stance = self._stance_port.Eval(context)
+        mu, h, p_WG = self.calc_momentum_and_h(x, u, stance)
+        if context.get_discrete_state(self._init_index).get_value()[0] < 0.5:
+            rho = mu  # first tick: rho_0 = mu(0), so w_0 = 0
+            discrete_state.set_value(self._init_index, np.ones(1))
+        else:
+            rho = context.get_discrete_state(self._rho_index).get_value()
+        w, rho_next = observer_step(rho, mu, h, self._gain, self._period)
+        discrete_state.set_value(self._w_index, w)
+        discrete_state.set_value(self._rho_index, rho_next)
+        discrete_state.set_value(self._wrench_index, self._planar_wrench(w, p_WG))
+        return EventStatus.Succeeded()
+
+
+__all__ = [
+    "LEGS",
+    "LEG_JOINTS",
+    "MomentumObserver",
+    "foot_force_from_torques",
+    "observer_linear_model",
+    "observer_step",
+    "planar_wrench_in_heading_frame",
+    "wrench_about_point",
+    "yaw_of_rotation",
+]

@@ -1,0 +1,366 @@
+"""Tests of the momentum-based wrench observer (paper Sec. IV-D).
+
+The robot-independent tests use a small quadruped built here (a box torso with its CoM off
+the body origin and four 3-joint legs whose actuators are declared in a shuffled order), so
+that the joint/actuator/velocity index maps and the sign conventions are exercised.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    JacobianWrtVariable,
+    RevoluteJoint,
+    SpatialInertia,
+    UnitInertia,
+)
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+
+from guide_diagram.momentum_observer import (
+    LEGS,
+    MomentumObserver,
+    foot_force_from_torques,
+    observer_linear_model,
+    observer_step,
+    planar_wrench_in_heading_frame,
+    wrench_about_point,
+    yaw_of_rotation,
+)
+
+GAIN = 5.0
+DT = 0.001
+HIPS = {"LF": (0.3, 0.1), "RF": (0.3, -0.1), "LH": (-0.3, 0.1), "RH": (-0.3, -0.1)}
+
+
+def _inertia(mass: float, lx: float, ly: float, lz: float, p_com=(0.0, 0.0, 0.0)):
+    return SpatialInertia(
+        mass, np.asarray(p_com, float), UnitInertia.SolidBox(lx, ly, lz).ShiftFromCenterOfMass(
+            -np.asarray(p_com, float)
+        )
+    )
+
+
+def add_test_quadruped(plant: MultibodyPlant) -> None:
+    """Box torso ``base`` (CoM 3 cm off its origin) and legs ``{leg}_HAA/HFE/KFE``."""
+    base = plant.AddRigidBody("base", _inertia(30.0, 0.6, 0.3, 0.15, (0.03, -0.01, 0.02)))
+    joints = []
+    for leg, (x, y) in HIPS.items():
+        hip = plant.AddRigidBody(f"{leg}_hip", _inertia(1.0, 0.08, 0.08, 0.08))
+        thigh = plant.AddRigidBody(f"{leg}_thigh", _inertia(1.5, 0.05, 0.05, 0.3, (0, 0, -0.15)))
+        shank = plant.AddRigidBody(f"{leg}_shank", _inertia(0.5, 0.04, 0.04, 0.3, (0, 0, -0.15)))
+        frame_H = plant.AddFrame(
+            FixedOffsetFrame(f"{leg}_hip_mount", base.body_frame(), RigidTransform([x, y, 0.0]))
+        )
+        joints.append(
+            plant.AddJoint(RevoluteJoint(f"{leg}_HAA", frame_H, hip.body_frame(), [1, 0, 0]))
+        )
+        joints.append(
+            plant.AddJoint(
+                RevoluteJoint(f"{leg}_HFE", hip.body_frame(), thigh.body_frame(), [0, 1, 0])
+            )
+        )
+        frame_K = plant.AddFrame(
+            FixedOffsetFrame(f"{leg}_knee_mount", thigh.body_frame(), RigidTransform([0, 0, -0.3]))
+        )
+        joints.append(
+            plant.AddJoint(RevoluteJoint(f"{leg}_KFE", frame_K, shank.body_frame(), [0, 1, 0]))
+        )
+        plant.AddFrame(
+            FixedOffsetFrame(f"{leg}_FOOT", shank.body_frame(), RigidTransform([0, 0, -0.3]))
+        )
+    # Actuators in a shuffled order, so actuator order != joint order != velocity order.
+    rng = np.random.default_rng(7)
+    for k in rng.permutation(len(joints)):
+        plant.AddJointActuator(f"{joints[k].name()}_motor", joints[k])
+
+
+def build_plant(time_step: float = DT) -> MultibodyPlant:
+    plant = MultibodyPlant(time_step)
+    add_test_quadruped(plant)
+    plant.Finalize()
+    return plant
+
+
+def nominal_state(plant: MultibodyPlant, rng=None) -> np.ndarray:
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetBodyByName("base")
+    plant.SetFreeBodyPose(
+        ctx, base, RigidTransform(RollPitchYaw(0.05, -0.08, 0.7), [0.2, -0.1, 0.5])
+    )
+    for leg in LEGS:
+        plant.GetJointByName(f"{leg}_HFE").set_angle(ctx, 0.6)
+        plant.GetJointByName(f"{leg}_KFE").set_angle(ctx, -1.2)
+        plant.GetJointByName(f"{leg}_HAA").set_angle(ctx, 0.05)
+    if rng is not None:
+        q = plant.GetPositions(ctx)
+        plant.SetPositions(ctx, q + np.r_[np.zeros(7), rng.uniform(-0.2, 0.2, q.size - 7)])
+        plant.SetVelocities(ctx, rng.uniform(-0.5, 0.5, plant.num_velocities()))
+    return plant.GetPositionsAndVelocities(ctx)
+
+
+# ---------------------------------------------------------------------------------------
+# Pure functions.
+# ---------------------------------------------------------------------------------------
+
+
+def test_observer_step_matches_discrete_closed_form():
+    """Exact momentum with a constant external wrench w: w_k = w (1 - (1 - K dt)^k)."""
+    w_ext = np.array([10.0, -4.0, 2.0, 0.5, -1.0, 3.0])
+    h = np.array([0.0, 0.0, -400.0, 1.0, 0.0, 0.0])
+    mu0 = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    rho, mu = mu0.copy(), mu0.copy()
+    for k in range(1500):
+        w, rho = observer_step(rho, mu, h, GAIN, DT)
+        expected = w_ext * (1.0 - (1.0 - GAIN * DT) ** k)
+        np.testing.assert_allclose(w, expected, atol=1e-9)
+        mu = mu + DT * (h + w_ext)
+
+
+def test_foot_force_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        J = rng.normal(0.0, 0.3, (3, 3)) + 0.4 * np.eye(3)
+        f = rng.normal(0.0, 100.0, 3)
+        tau_g = rng.normal(0.0, 5.0, 3)
+        bias = rng.normal(0.0, 1.0, 3)
+        tau = bias - tau_g - J.T @ f
+        np.testing.assert_allclose(foot_force_from_torques(J, tau, tau_g, bias), f, rtol=1e-9)
+        # Without the bias term the bias torques are read as a foot force.
+        np.testing.assert_allclose(
+            foot_force_from_torques(J, tau, tau_g), f - np.linalg.solve(J.T, bias), rtol=1e-9
+        )
+
+
+def test_foot_force_bounded_at_singular_jacobian():
+    J = np.array([[0.0, 0.0, 0.0], [0.0, 0.3, 0.1], [0.2, 0.0, 0.0]])  # rank 2
+    f = foot_force_from_torques(J, np.array([1.0, 2.0, 3.0]), np.zeros(3))
+    assert np.all(np.isfinite(f)) and np.linalg.norm(f) < 1e4
+
+
+def test_wrench_about_point_by_hand():
+    p_WP = np.array([1.0, 0.0, 0.0])
+    p_WF = np.array([[1.0, 1.0, 0.0], [2.0, 0.0, 0.0]])
+    f_W = np.array([[0.0, 0.0, 10.0], [0.0, 5.0, 0.0]])
+    w = wrench_about_point(p_WP, p_WF, f_W)
+    # (0,1,0) x (0,0,10) = (10,0,0); (1,0,0) x (0,5,0) = (0,0,5)
+    np.testing.assert_allclose(w, [0.0, 5.0, 10.0, 10.0, 0.0, 5.0])
+
+
+def test_planar_wrench_in_heading_frame_by_hand():
+    # A force along +y_W seen from a robot heading +90 deg is straight ahead (+x_H).
+    w = planar_wrench_in_heading_frame(np.array([0.0, 7.0, 3.0]), np.array([1.0, 2.0, -4.0]),
+                                       np.pi / 2)
+    np.testing.assert_allclose(w, [7.0, 0.0, -4.0], atol=1e-12)
+    R = RollPitchYaw(0.1, 0.3, -2.0).ToRotationMatrix().matrix()
+    assert yaw_of_rotation(R) == pytest.approx(-2.0)
+
+
+def test_linear_model_and_paper_bandwidth():
+    sys = observer_linear_model(GAIN, DT)
+    A, B = sys.A(), sys.B()
+    np.testing.assert_allclose(A, (1 - GAIN * DT) * np.eye(6))
+    np.testing.assert_allclose(B, GAIN * DT * np.eye(6))
+    assert sys.time_period() == DT
+    # -3 dB of the discrete response: |H(e^{jwT})| = 1/sqrt(2); paper: about 0.80 Hz.
+    f = np.linspace(0.5, 1.2, 7001)
+    z = np.exp(1j * 2 * np.pi * f * DT)
+    H = GAIN * DT / (z - (1 - GAIN * DT))
+    f3 = f[np.argmin(np.abs(np.abs(H) - 1 / np.sqrt(2)))]
+    assert f3 == pytest.approx(GAIN / (2 * np.pi), rel=0.01)
+    # 98 % settling: paper 0.7824 s.
+    k98 = np.argmax(1 - (1 - GAIN * DT) ** np.arange(2000) >= 0.98)
+    assert k98 * DT == pytest.approx(0.7824, abs=0.003)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"params": -1.0}, "gain"), ({"params": 5.0, "period": 0.0}, "period"),
+     ({"params": 2000.0}, "gain * period"), ({"foot_contact_offset": -0.1}, "foot_contact_offset")],
+)
+def test_bad_parameters_raise(kwargs, field):
+    with pytest.raises(ValueError, match=re.escape(field)):
+        MomentumObserver(build_plant(), **kwargs)
+
+
+# ---------------------------------------------------------------------------------------
+# LeafSystem.
+# ---------------------------------------------------------------------------------------
+
+
+def test_structure():
+    plant = build_plant()
+    obs = MomentumObserver(plant, GAIN)
+    assert obs.num_input_ports() == 3 and obs.num_output_ports() == 2
+    assert obs.GetInputPort("state").size() == plant.num_multibody_states()
+    assert obs.GetInputPort("joint_torques").size() == 12
+    assert obs.GetInputPort("stance").size() == 4
+    assert obs.GetOutputPort("wrench_com").size() == 6
+    assert obs.GetOutputPort("wrench").size() == 3
+    ctx = obs.CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 4
+    assert [ctx.get_discrete_state(i).size() for i in range(4)] == [6, 6, 3, 1]
+    assert ctx.num_continuous_states() == 0
+    assert not obs.HasAnyDirectFeedthrough()
+    assert obs.mass == pytest.approx(30.0 + 4 * 3.0)
+
+
+def test_reconstructed_ground_reactions_enter_h():
+    """Torques made from known foot forces (quasi-static) give h = m g + their CoM wrench."""
+    plant = build_plant()
+    obs = MomentumObserver(plant, GAIN)
+    rng = np.random.default_rng(3)
+    x = nominal_state(plant, rng)
+    x[plant.num_positions():] = 0.0  # quasi-static: no bias term
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, x)
+    tau_v = -plant.CalcGravityGeneralizedForces(ctx)  # generalized joint torques, v order
+    stance = np.array([1.0, 0.0, 1.0, 1.0])
+    p_WF, f_W = [], []
+    for i, leg in enumerate(LEGS):
+        if not stance[i]:
+            continue
+        foot = plant.GetFrameByName(f"{leg}_FOOT")
+        J = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, foot, np.zeros(3), plant.world_frame(), plant.world_frame()
+        )
+        f = rng.normal(0.0, 60.0, 3) + [0, 0, 120.0]
+        tau_v -= J.T @ f  # only this leg's rows of J are non-zero among leg joints
+        p_WF.append(foot.CalcPoseInWorld(ctx).translation())
+        f_W.append(f)
+    # The swing leg carries no force: only its gravity is balanced.
+    u = plant.MakeActuationMatrix().T @ tau_v  # to actuator order
+    mu, h, p_WG = obs.calc_momentum_and_h(x, u, stance)
+    np.testing.assert_allclose(p_WG, plant.CalcCenterOfMassPositionInWorld(ctx), atol=1e-12)
+    expected = wrench_about_point(p_WG, np.array(p_WF), np.array(f_W))
+    expected[:3] += obs.mass * np.array([0.0, 0.0, -9.81])
+    np.testing.assert_allclose(h, expected, atol=1e-2)
+    np.testing.assert_allclose(mu, 0.0, atol=1e-12)
+
+
+class JointPd(LeafSystem):
+    """Stiff joint PD about the nominal leg pose (torques in actuator order): internal forces."""
+
+    def __init__(self, plant: MultibodyPlant, q0: np.ndarray, bias: np.ndarray):
+        super().__init__()
+        nq = plant.num_positions()
+        Bt = plant.MakeActuationMatrix().T  # nu × nv
+        nv = plant.num_velocities()
+        # Joint q follow the 4 quaternion entries, joint v the 3 angular ones: q index = v + 1.
+        self._Pq = np.hstack([Bt @ np.eye(nv, nq, k=1), np.zeros((12, nv))])
+        self._Pv = np.hstack([np.zeros((12, nq)), Bt])
+        self._q0 = self._Pq[:, :nq] @ q0
+        self._bias = bias
+        self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        self.DeclareVectorOutputPort("u", 12, self._calc)
+
+    def _calc(self, context, output):
+        x = self._state.Eval(context)
+        u = -200.0 * (self._Pq @ x - self._q0) - 5.0 * (self._Pv @ x) + self._bias
+        output.SetFromVector(u)
+
+
+def _simulate_free_body(F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None):
+    """The test quadruped in free fall (no ground) with a wrench applied at the base CoM.
+
+    The legs are held by a joint PD (plus the constant torques ``u``): internal forces.
+    """
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(DT))
+    add_test_quadruped(plant)
+    plant.Finalize()
+    obs = builder.AddSystem(MomentumObserver(plant, GAIN))
+    base = plant.GetBodyByName("base")
+    force = ExternallyAppliedSpatialForce()
+    force.body_index = base.index()
+    force.p_BoBq_B = base.default_com()
+    force.F_Bq_W = SpatialForce(tau=np.asarray(tau_W, float), f=np.asarray(F_W, float))
+    src = builder.AddSystem(ConstantValueSource(AbstractValue.Make([force])))
+    builder.Connect(src.get_output_port(), plant.get_applied_spatial_force_input_port())
+    u = np.zeros(12) if u is None else u
+    x0 = nominal_state(plant)
+    torques = builder.AddSystem(JointPd(plant, x0[: plant.num_positions()], u))
+    builder.Connect(plant.get_state_output_port(), torques.GetInputPort("state"))
+    builder.Connect(torques.get_output_port(), plant.get_actuation_input_port())
+    builder.Connect(torques.get_output_port(), obs.GetInputPort("joint_torques"))
+    flags = builder.AddSystem(ConstantVectorSource(np.asarray(stance, float)))
+    builder.Connect(flags.get_output_port(), obs.GetInputPort("stance"))
+    builder.Connect(plant.get_state_output_port(), obs.GetInputPort("state"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    plant.SetPositionsAndVelocities(plant_ctx, x0)
+    plant.SetFreeBodySpatialVelocity(
+        plant_ctx, base, SpatialVelocity(w=[0.3, -0.2, 0.5], v=[0.5, 0.0, 0.0])
+    )
+    sim.Initialize()
+    obs_ctx = obs.GetMyContextFromRoot(ctx)
+    rec = {"w_com": [], "wrench": [], "w_true": [], "yaw": [], "p_WG": [], "p_WBo": []}
+    for k in range(round(duration / DT) + 1):
+        sim.AdvanceTo(k * DT)
+        X_WB = plant.EvalBodyPoseInWorld(plant_ctx, base)
+        p_WG = plant.CalcCenterOfMassPositionInWorld(plant_ctx)
+        # True external wrench about the system CoM: base torque plus the force's lever arm.
+        p_WBcm = X_WB.multiply(base.default_com())
+        rec["w_true"].append(np.r_[F_W, tau_W + np.cross(p_WBcm - p_WG, F_W)])
+        rec["w_com"].append(obs.GetOutputPort("wrench_com").Eval(obs_ctx).copy())
+        rec["wrench"].append(obs.GetOutputPort("wrench").Eval(obs_ctx).copy())
+        rec["yaw"].append(yaw_of_rotation(X_WB.rotation().matrix()))
+        rec["p_WG"].append(p_WG)
+        rec["p_WBo"].append(X_WB.translation())
+    return {key: np.array(val) for key, val in rec.items()}
+
+
+def test_free_floating_body_first_order_response():
+    """Falling, tumbling body with PD-held legs: w_hat(t) = w (1 - e^{-K_o t}) up to O(dt)."""
+    F_W = np.array([30.0, -20.0, 10.0])
+    tau_W = np.array([1.0, -2.0, 3.0])  # about the base CoM
+    rec = _simulate_free_body(F_W, tau_W, 1.5)
+    scale = np.abs(rec["w_true"]).max()
+    # After AdvanceTo(k dt) the output holds tick k - 1 (tick k runs at the start of the next
+    # step); tick 0 sets rho_0 = mu_0, so for the constant force w_j = F (1 - (1 - K dt)^j).
+    for t in (0.05, 0.2, 0.5, 1.0, 1.5):
+        k = round(t / DT)
+        frac_discrete = 1.0 - (1.0 - GAIN * DT) ** (k - 1)
+        frac_continuous = 1.0 - np.exp(-GAIN * t)
+        np.testing.assert_allclose(rec["w_com"][k, :3], F_W * frac_discrete, atol=1e-3 * scale)
+        # Continuous closed form: within the discretisation error (one tick, O(K dt)).
+        assert abs(frac_discrete - frac_continuous) < 2 * GAIN * DT
+        np.testing.assert_allclose(
+            rec["w_com"][k, :3], F_W * frac_continuous, atol=2 * GAIN * DT * scale
+        )
+    # The torque about the moving CoM varies slowly as the body turns: the estimate is the
+    # first-order discrete filter of the true torque, y_{j+1} = (1 - K dt) y_j + K dt w_j.
+    y = np.zeros(3)
+    expected = [y]
+    for w in rec["w_true"][:-1, 3:]:
+        y = (1 - GAIN * DT) * y + GAIN * DT * w
+        expected.append(y)
+    expected = np.array([np.zeros(3)] + expected[:-1])  # the one-tick output lag above
+    np.testing.assert_allclose(rec["w_com"][:, 3:], expected, atol=1e-3 * scale)
+    assert np.abs(rec["w_com"][-1, 3:] - rec["w_true"][-1, 3:]).max() < 0.03 * scale
+    # Planar output: torque moved to O_B, rotated into the heading frame.
+    for k in (100, 700, 1500):
+        w = rec["w_com"][k]
+        tau_B = w[3:] + np.cross(rec["p_WG"][k] - rec["p_WBo"][k], w[:3])
+        np.testing.assert_allclose(
+            rec["wrench"][k], planar_wrench_in_heading_frame(w[:3], tau_B, rec["yaw"][k]),
+            atol=1e-9,
+        )
+
+
+def test_internal_joint_torques_do_not_bias_estimate():
+    """Joint torques with no stance leg are internal: the estimate stays at zero."""
+    rec = _simulate_free_body(np.zeros(3), np.zeros(3), 1.0, u=np.linspace(-3.0, 3.0, 12))
+    np.testing.assert_allclose(rec["w_com"], 0.0, atol=0.02)
+    np.testing.assert_allclose(rec["wrench"], 0.0, atol=0.02)
