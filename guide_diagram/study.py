@@ -70,7 +70,7 @@ import functools
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -194,12 +194,14 @@ def level_labels(factor: str) -> tuple[str, ...]:
 class StudyData:
     """Validated study data: ``values[metric]`` is (n_subjects, 9), column t-1 = test t.
 
-    Metrics whose column was entirely empty are absent from ``values``.
+    Metrics whose column was entirely empty are absent from ``values``; ``dropped``
+    lists the incomplete subjects left out (``load_study_csv(drop_incomplete=True)``).
     """
 
     subjects: tuple[str, ...]
     values: dict[str, np.ndarray]
     source: str = "<memory>"
+    dropped: dict[str, str] = field(default_factory=dict)  # subject -> why it was left out
 
 
 def _cell_error(path: str, line: int, column: str, message: str) -> ValueError:
@@ -238,7 +240,7 @@ def _parse_metric(path: str, line: int, metric: str, text: str) -> float:
 
 def _read_rows(path: str) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
     """Header column index and (line number, stripped fields) of the non-blank rows."""
-    with open(path, newline="") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:
         reader = csv.reader(f)
         header = next(reader, None)
         if header is None:
@@ -289,37 +291,56 @@ def _index_rows(
     return cells
 
 
-def _check_complete(
-    path: str, subjects: list[str], cells: Mapping[tuple[str, int], tuple[int, list[str]]]
-) -> None:
-    if len(subjects) < 2:
-        raise ValueError(
-            f"{path}: column 'subject': {len(subjects)} subject(s) found, "
-            "the Friedman test needs at least 2"
-        )
+def _is_missing(text: str) -> bool:
+    """An empty cell, or ``nan`` / ``NA`` (what a crashed simulated trial may leave)."""
+    return text == "" or text.lower() in ("nan", "na")
+
+
+def _lines_of(subject: str, cells: Mapping[tuple[str, int], tuple[int, list[str]]]) -> list:
+    return sorted(line for (s, _), (line, _) in cells.items() if s == subject)
+
+
+def _incomplete_subjects(
+    path: str, subjects: list[str], cells: Mapping[tuple[str, int], tuple[int, list[str]]],
+    columns: Mapping[str, int], drop: bool,
+) -> dict[str, str]:
+    """Subjects missing a test or a value of a metric that has data: subject -> reason.
+
+    Raises (unless ``drop``) on the first such subject or partially empty column.
+    """
+    reasons: dict[str, str] = {}
     for s in subjects:
         missing = [t for t in range(1, 10) if (s, t) not in cells]
-        if missing:
-            lines = sorted(line for (s2, _), (line, _) in cells.items() if s2 == s)
+        if missing and not drop:
             raise ValueError(
-                f"{path}: column 'test': subject {s!r} (lines {lines}) is missing "
-                f"test(s) {missing}; every subject needs tests 1-9"
+                f"{path}: column 'test': subject {s!r} (lines {_lines_of(s, cells)}) is "
+                f"missing test(s) {missing}; every subject needs tests 1-9"
             )
+        if missing:
+            reasons[s] = f"missing test(s) {missing}"
+    for metric in METRICS:
+        empty = sorted(
+            (line, s) for (s, _), (line, f) in cells.items() if _is_missing(f[columns[metric]])
+        )
+        if not empty or len(empty) == len(cells):
+            continue
+        if not drop:
+            raise ValueError(
+                f"{path}: column '{metric}': empty on line(s) {[x for x, _ in empty]}; a "
+                "metric column must be either complete or entirely empty"
+            )
+        for line, s in empty:
+            reasons.setdefault(s, f"empty '{metric}' on line {line}")
+    return reasons
 
 
 def _metric_matrix(
-    path: str, metric: str, column: int, subjects: list[str],
+    path: str, metric: str, column: int, subjects: Sequence[str],
     cells: Mapping[tuple[str, int], tuple[int, list[str]]],
 ) -> np.ndarray | None:
     """(n_subjects, 9) values of one metric, None when its column is entirely empty."""
-    empty = sorted(line for line, fields in cells.values() if not fields[column])
-    if len(empty) == len(cells):
+    if all(_is_missing(f[column]) for _, f in cells.values()):
         return None
-    if empty:
-        raise ValueError(
-            f"{path}: column '{metric}': empty on line(s) {empty}; a metric column must be "
-            "either complete or entirely empty"
-        )
     out = np.empty((len(subjects), 9))
     for i, s in enumerate(subjects):
         for t in range(1, 10):
@@ -328,29 +349,43 @@ def _metric_matrix(
     return out
 
 
-def load_study_csv(path: str | Path) -> StudyData:
+def load_study_csv(path: str | Path, drop_incomplete: bool = False) -> StudyData:
     """Read and validate a study CSV (DESIGN.md "Study data"); extra columns are ignored.
+
+    Args:
+        path: the CSV file.
+        drop_incomplete: leave out (listed in ``StudyData.dropped``) the subjects with a
+            missing test or a missing value (empty, ``nan``) of a metric that has data,
+            instead of raising; for simulated studies with failed trials.
 
     Raises:
         ValueError: naming the file, the line (1-based, the header is line 1) and the
             column, for missing columns, unknown tests, duplicate or missing
             (subject, test) pairs, Likert answers that are not integers 1–5, a
             non-numeric or negative interaction, a partially empty metric column,
-            fewer than 2 subjects, or no metric with data.
+            fewer than 2 (complete) subjects, or no metric with data.
     """
     path = str(path)
     col, rows = _read_rows(path)
     cells = _index_rows(path, col, rows)
     subjects = list(dict.fromkeys(s for s, _ in cells))
-    _check_complete(path, subjects, cells)
+    dropped = _incomplete_subjects(path, subjects, cells, col, drop_incomplete)
+    kept = [s for s in subjects if s not in dropped]
+    if len(kept) < 2:
+        raise ValueError(
+            f"{path}: column 'subject': {len(kept)} subject(s) found"
+            + (f" after dropping {len(dropped)} incomplete" if dropped else "")
+            + ", the Friedman test needs at least 2"
+        )
+    kept_cells = {key: v for key, v in cells.items() if key[0] in kept}
     values = {}
     for metric in METRICS:
-        matrix = _metric_matrix(path, metric, col[metric], subjects, cells)
+        matrix = _metric_matrix(path, metric, col[metric], kept, kept_cells)
         if matrix is not None:
             values[metric] = matrix
     if not values:
         raise ValueError(f"{path}: every metric column {list(METRICS)} is empty")
-    return StudyData(tuple(subjects), values, path)
+    return StudyData(tuple(kept), values, path, dropped)
 
 
 def write_study_csv(data: StudyData, path: str | Path) -> None:
@@ -483,9 +518,12 @@ def analyze_data(data: StudyData) -> dict:
     }
 
 
-def analyze(csv_path: str | Path) -> dict:
-    """The content of ``friedman.json`` (DESIGN.md) for the study CSV at ``csv_path``."""
-    return analyze_data(load_study_csv(csv_path))
+def analyze(csv_path: str | Path, drop_incomplete: bool = False) -> dict:
+    """The content of ``friedman.json`` (DESIGN.md) for the study CSV at ``csv_path``.
+
+    ``drop_incomplete`` as in :func:`load_study_csv`.
+    """
+    return analyze_data(load_study_csv(csv_path, drop_incomplete))
 
 
 def summary_stats(x: np.ndarray) -> dict:
@@ -526,13 +564,16 @@ def describe_data(data: StudyData) -> dict:
                 normal_level[lab] = shapiro_wilk(means[:, j])
         out[metric] = {
             "n_subjects": int(values.shape[0]),
+            "dropped_subjects": dict(data.dropped),
             "per_test": per_test, "per_level": per_level,
             "shapiro": {"per_test": normal_test, "per_level": normal_level},
         }
     return out
 
 
-def write_analysis(csv_path: str | Path, out_dir: str | Path) -> dict:
+def write_analysis(
+    csv_path: str | Path, out_dir: str | Path, drop_incomplete: bool = False
+) -> dict:
     """Write friedman.json, descriptive.json, tables.md, boxplots.png; return the analysis.
 
     See :func:`guide_diagram.study_report.write_analysis` (imported lazily, so
@@ -540,7 +581,7 @@ def write_analysis(csv_path: str | Path, out_dir: str | Path) -> dict:
     """
     from guide_diagram import study_report
 
-    return study_report.write_analysis(csv_path, out_dir)
+    return study_report.write_analysis(csv_path, out_dir, drop_incomplete)
 
 
 # ---------------------------------------------- synthetic data to a rank structure

@@ -91,7 +91,7 @@ def posthoc_markdown(metric: str, entry: dict) -> str:
     return "\n".join(lines)
 
 
-def tables_markdown(result: dict, source: str = "") -> str:
+def tables_markdown(result: dict, source: str = "", dropped: dict | None = None) -> str:
     """``tables.md``: all metrics' Friedman and post-hoc tables."""
     parts = [
         "# Friedman tests (MATLAB `friedman` form) with Nemenyi post-hoc",
@@ -99,6 +99,9 @@ def tables_markdown(result: dict, source: str = "") -> str:
         f"Data: `{source}`. Each subject's values are averaged over the 3 tests at each "
         "level of a factor (Sec. VI-C); * marks p < 0.05.",
     ]
+    if dropped:
+        parts += ["", f"Left out ({len(dropped)} incomplete subject(s)): "
+                  + "; ".join(f"{s}: {why}" for s, why in dropped.items())]
     for metric, entry in result.items():
         parts += ["", friedman_markdown(metric, entry), "", posthoc_markdown(metric, entry)]
     return "\n".join(parts) + "\n"
@@ -174,18 +177,23 @@ def plot_boxplots(data: study.StudyData, result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write_analysis(csv_path: str | Path, out_dir: str | Path) -> dict:
+def write_analysis(
+    csv_path: str | Path, out_dir: str | Path, drop_incomplete: bool = False
+) -> dict:
     """Analyse the study CSV and write the four files above; return ``friedman.json``'s dict.
+
+    ``drop_incomplete`` leaves out subjects with missing tests or values instead of
+    raising (listed in ``tables.md`` and ``descriptive.json``).
 
     Raises:
         ValueError: for invalid data (see :func:`guide_diagram.study.load_study_csv`).
     """
-    data = study.load_study_csv(csv_path)
+    data = study.load_study_csv(csv_path, drop_incomplete)
     result = study.analyze_data(data)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_json(result, out / "friedman.json")
     write_json(study.describe_data(data), out / "descriptive.json")
-    (out / "tables.md").write_text(tables_markdown(result, str(csv_path)))
+    (out / "tables.md").write_text(tables_markdown(result, str(csv_path), data.dropped))
     plot_boxplots(data, result, out / "boxplots.png")
     return result

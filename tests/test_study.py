@@ -344,12 +344,45 @@ def test_likert_written_as_float_is_accepted(tmp_path):
     assert study.load_study_csv(_write(tmp_path, rows)).values["control"][0, 0] == 4.0
 
 
-@pytest.mark.parametrize("bad", ["abc", "nan", "inf", "-0.5"])
+@pytest.mark.parametrize("bad", ["abc", "inf", "-0.5", "1e400"])
 def test_bad_interaction(tmp_path, bad):
     rows = _rows()
     rows[3]["interaction"] = bad
     with pytest.raises(ValueError, match=rf"line 5, column 'interaction': .*got '{bad}'"):
         study.load_study_csv(_write(tmp_path, rows))
+
+
+def test_nan_interaction_is_a_missing_value(tmp_path):
+    rows = _rows()
+    rows[3]["interaction"] = "NaN"
+    with pytest.raises(ValueError, match=r"column 'interaction': empty on line\(s\) \[5\]"):
+        study.load_study_csv(_write(tmp_path, rows))
+
+
+def test_drop_incomplete_leaves_out_subjects(tmp_path):
+    rows = _rows(4)
+    rows[3]["interaction"] = "nan"  # s1, line 5
+    rows = [r for r in rows if not (r["subject"] == "s3" and r["test"] == "2")]
+    path = _write(tmp_path, rows)
+    data = study.load_study_csv(path, drop_incomplete=True)
+    assert data.subjects == ("s2", "s4")
+    assert data.dropped == {"s1": "empty 'interaction' on line 5",
+                            "s3": "missing test(s) [2]"}
+    assert data.values["interaction"].shape == (2, 9)
+    out = tmp_path / "out"
+    study.write_analysis(path, out, drop_incomplete=True)
+    assert "s3: missing test(s) [2]" in (out / "tables.md").read_text()
+    descriptive = json.loads((out / "descriptive.json").read_text())
+    assert descriptive["control"]["dropped_subjects"]["s1"] == "empty 'interaction' on line 5"
+    rows = [r for r in rows if r["subject"] not in ("s2", "s4")]
+    with pytest.raises(ValueError, match=r"0 subject\(s\) found after dropping 2 incomplete"):
+        study.load_study_csv(_write(tmp_path, rows), drop_incomplete=True)
+
+
+def test_byte_order_mark_is_accepted(tmp_path):
+    path = _write(tmp_path, _rows())
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert study.load_study_csv(path).subjects == ("s1", "s2", "s3")
 
 
 def test_fewer_than_two_subjects(tmp_path):
