@@ -53,10 +53,17 @@ Choices where the paper is silent:
   subject's largest value), so averages that are equal up to floating-point rounding
   count as ties, as they would on paper.
 * When all of a factor's ranks tie (:math:`SS_{total} = 0`), chi-square, p, W and the
-  post-hoc p-values are undefined: NaN here, ``null`` in JSON (MATLAB also gives NaN).
+  post-hoc p-values are undefined (0 / 0): NaN here, ``null`` in JSON.
 * A questionnaire (or interaction) column that is entirely empty is skipped (a simulated
-  study fills only ``interaction``); a partially empty one is an error.
+  study fills only ``interaction``); a partially empty one (empty or ``nan`` cells) is an
+  error, or, with ``drop_incomplete=True``, the subjects concerned are left out.
 * Likert answers may be written ``3`` or ``3.0``; anything else non-integral is an error.
+  ``interaction`` (mean force norm, N) must be finite and >= 0.
+
+Checked against the paper: data built to the rank structure that Tables II–VII imply
+reproduce every entry of those tables and the post-hoc p-values of Sec. VI-C to 4
+decimals, except Control B1–B2, printed 0.0335: no rank sums consistent with Table II
+(SS 5.4333, SS_total 25.5) give it, and all give 0.0355 (presumably a transposition).
 
 Synthetic data (:func:`paper_rank_structure_data`) to the rank structure that Tables
 II–VII imply (:data:`PAPER_RANK_SUMS`) lets the tests and users check the analysis
