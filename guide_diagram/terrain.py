@@ -21,7 +21,8 @@ ramps, so one straight path along +x_W goes flat -> uphill -> plateau -> downhil
 and the 5 m width leaves room for the study's curved path on the slope. The sides of the
 embankment are vertical walls (the real slope is bordered, the study paths stay on it).
 
-Geometry: the ground is a HalfSpace at z_W = 0; every planar piece of the profile is a
+Geometry: the ground is a HalfSpace at z_W = 0 for contact (drawn as a 1 km square
+box, top at z_W = 0, centred on the playground); every planar piece of the profile is a
 Box, tilted about y_W, whose top face spans exactly its piece of the profile and which
 reaches below z_W = 0 (a solid embankment, so the camera never sees under it).
 Adjacent top faces meet on a common edge: at a convex corner the boxes overlap below the
@@ -58,6 +59,8 @@ LAYOUTS = ("flat", "playground")
 
 # Extension of the boxes past a concave edge (m); hidden inside the neighbour box.
 _OVERLAP = 0.05
+# Side of the square visual ground (m).
+_GROUND_VISUAL_SIZE = 1000.0
 # Depth of the embankment below the ground plane (m).
 _BELOW_GROUND = 0.5
 
@@ -269,10 +272,20 @@ def add_terrain(plant: MultibodyPlant, params: TerrainParams) -> list:
     ids = [
         plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "terrain_ground", mu)
     ]
-    plant.RegisterVisualGeometry(
-        world, RigidTransform(), HalfSpace(), "terrain_ground_visual", [0.55, 0.6, 0.5, 1.0]
-    )
     prof = profile(params)
+    # RenderEngineVtk draws a HalfSpace as a 100 m square around the origin only
+    # (measured: the camera sees nothing beyond |x| = 50 m), so the visual ground is a
+    # large box centred on the playground.
+    x_mid = 0.5 * (prof.x[0] + prof.x[-1]) if prof.x.size else 0.0
+    y_mid = params.slope_center_y if prof.x.size else 0.0
+    ground = Box(_GROUND_VISUAL_SIZE, _GROUND_VISUAL_SIZE, 1.0)
+    plant.RegisterVisualGeometry(
+        world,
+        RigidTransform([x_mid, y_mid, -0.5]),
+        ground,
+        "terrain_ground_visual",
+        [0.55, 0.6, 0.5, 1.0],
+    )
     thickness = prof.height + _BELOW_GROUND
     n_pieces = prof.angle.size
     for k in range(n_pieces):
