@@ -85,7 +85,7 @@ class AdmittanceParams:
         izz = self.inertia_zz if self.inertia_zz is not None else inertia_zz
         _positive(m, "admittance.mass")
         _positive(izz, "admittance.inertia_zz")
-        _positive(self.k_nominal, "admittance.k_nominal")
+        self.validate()  # explicit gains are checked before anything is derived from them
         k_yaw = self.k_yaw if self.k_yaw is not None else self.k_nominal * izz / m
         d_nominal = (
             self.d_nominal if self.d_nominal is not None else 2.0 * math.sqrt(self.k_nominal * m)
