@@ -762,16 +762,13 @@ def continuous_with_rank_structure(
     return out
 
 
-def paper_rank_structure_data(
-    seed: int = 0, metrics: Sequence[str] = METRICS, n_subjects: int = PAPER_N_SUBJECTS
-) -> StudyData:
+def paper_rank_structure_data(seed: int = 0, metrics: Sequence[str] = METRICS) -> StudyData:
     """Synthetic 15-subject data whose Friedman tables are the paper's Tables II–VII.
 
     Rank matrices to :data:`PAPER_RANK_SUMS`, Likert answers for the questionnaire
     metrics, positive forces (N) for ``interaction``; metrics not listed are absent.
     """
-    if n_subjects != PAPER_N_SUBJECTS:
-        raise ValueError(f"n_subjects must be {PAPER_N_SUBJECTS} (the paper's), got {n_subjects}")
+    n_subjects = PAPER_N_SUBJECTS
     rng = np.random.default_rng(seed)
     values = {}
     for metric in metrics:
