@@ -161,3 +161,54 @@ def test_estimator_in_the_loop_renders_at_its_own_tick():
     assert estimator.GetOutputPort("slope").Eval(est_context)[0] == pytest.approx(A, abs=0.01)
     simulator.AdvanceTo(0.25)
     assert estimator.GetOutputPort("slope").Eval(est_context)[0] == pytest.approx(A, abs=0.01)
+
+
+# (x, y, yaw) of the standing robot: in front of, on and beyond the 8.5 deg slope.
+STANDING_POSES = [
+    (-5.0, 0.0, 0.0),  # flat
+    (1.0, 0.5, 0.0),  # in front of the slope, facing up
+    (12.0, 0.0, 0.0),  # on the slope facing up
+    (15.0, -1.0, math.pi),  # on the slope facing down
+    (12.0, -1.0, math.pi / 2),  # on the slope facing across
+    (40.0, 0.0, 0.0),  # on the descent facing down
+    (61.0, 0.0, math.pi),  # in front of the descent's foot, facing up it (ground-level view)
+]
+
+
+def test_standing_robot_reads_true_slope():
+    """The guide dog's own front camera, the robot posed standing parallel to the ground."""
+    from guide_diagram import robot
+    from guide_diagram.camera import add_depth_camera_on_frame
+    from guide_diagram.terrain import normal_at
+
+    builder = DiagramBuilder()
+    plant, scene_graph, model = robot.add_plant(builder, 1e-3, PLAYGROUND)
+    robot.hide_robot_from_perception(plant, scene_graph, model)
+    frame = plant.GetFrameByName(robot.CAMERA_FRAME, model)
+    cam = add_depth_camera_on_frame(builder, plant, scene_graph, frame)
+    estimator = builder.AddNamedSystem("slope", SlopeEstimator())
+    builder.Connect(cam.point_cloud, estimator.GetInputPort("point_cloud"))
+    builder.Connect(cam.camera_pose, estimator.GetInputPort("camera_pose"))
+    builder.ExportInput(estimator.GetInputPort("robot_pose"), "robot_pose")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    est_context = estimator.GetMyContextFromRoot(context)
+    base = plant.GetBodyByName(robot.BASE_BODY, model)
+    for x, y, yaw in STANDING_POSES:
+        # Base parallel to the ground, heading yaw, nominal height along the normal.
+        n_W = normal_at(PLAYGROUND, x, y)
+        h_W = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        x_B = h_W - h_W.dot(n_W) * n_W
+        x_B /= np.linalg.norm(x_B)
+        R_WB = RotationMatrix(np.column_stack([x_B, np.cross(n_W, x_B), n_W]))
+        p_WB = np.array([x, y, height_at(PLAYGROUND, x, y)]) + robot.NOMINAL_BASE_HEIGHT * n_W
+        plant.SetFreeBodyPose(plant_context, base, RigidTransform(R_WB, p_WB))
+        diagram.GetInputPort("robot_pose").FixValue(context, [x, y, yaw])
+        update = estimator.EvalUniquePeriodicDiscreteUpdate(est_context)
+        phi_hat, valid = update.get_vector(0)[0], update.get_vector(1)[0]
+        phi_true = slope_ahead(PLAYGROUND, x, y, yaw)
+        assert valid == 1.0
+        assert abs(phi_hat - phi_true) < 0.01, (x, y, yaw, phi_hat, phi_true)
+        if phi_true == 0.0:
+            assert phi_hat == 0.0, (x, y, yaw)
