@@ -229,6 +229,66 @@ class ScriptedWrenchConfig:
 
 
 @dataclass
+class HumanEvent:
+    """A scripted change of the user's walking, from ``start`` for ``duration`` [s].
+
+    ``kind``: ``stop`` (the user stands still, then resumes: the study's stop at about
+    20 s for 3 s) or ``hold_back`` (the user walks at ``factor`` times the speed the pull
+    asks for, e.g. hesitating at the foot of a slope).
+    """
+
+    kind: str = "stop"
+    start: float = 20.0
+    duration: float = 3.0
+    factor: float = 0.0
+
+    def validate(self, prefix: str = "human.events") -> None:
+        _require(self.kind in ("stop", "hold_back"),
+                 f"{prefix}.kind must be 'stop' or 'hold_back' (got {self.kind!r})")
+        _require(self.start >= 0, f"{prefix}.start must be >= 0 (got {self.start})")
+        _positive(self.duration, f"{prefix}.duration")
+        _require(0.0 <= self.factor <= 1.0, f"{prefix}.factor must be in [0, 1]")
+
+
+@dataclass
+class HumanParams:
+    """The simulated user holding the grip (a planar walker, Sec. VI), SI units.
+
+    The arm is a spring-damper between the grip and the user's hand; the user walks
+    towards the pull they felt ``reaction_delay`` seconds ago at
+    ``preferred_speed * tanh(|pull| / pull_reference)``, with the first-order response
+    ``walk_time_constant``; a gait-frequency oscillation of ``oscillation_amplitude`` rides
+    on the handle force while walking.
+    """
+
+    enabled: bool = True
+    mass: float = 75.0
+    preferred_speed: float = 0.9
+    arm_stiffness: float = 350.0
+    arm_damping: float = 250.0
+    reaction_delay: float = 0.3
+    pull_reference: float = 35.0
+    walk_time_constant: float = 1.2
+    stop_time_constant: float = 0.2
+    gait_frequency: float = 1.8
+    oscillation_amplitude: float = 3.0
+    period: float = 0.001
+    events: list[HumanEvent] = field(default_factory=list)
+
+    def validate(self, prefix: str = "human") -> None:
+        for name in ("mass", "preferred_speed", "arm_stiffness", "arm_damping",
+                     "pull_reference", "walk_time_constant", "stop_time_constant",
+                     "gait_frequency", "period"):
+            _positive(getattr(self, name), f"{prefix}.{name}")
+        _require(self.reaction_delay >= 0,
+                 f"{prefix}.reaction_delay must be >= 0 (got {self.reaction_delay})")
+        _require(self.oscillation_amplitude >= 0,
+                 f"{prefix}.oscillation_amplitude must be >= 0")
+        for i, event in enumerate(self.events):
+            event.validate(f"{prefix}.events[{i}]")
+
+
+@dataclass
 class SlopePoint:
     """One knot of a slope profile: slope ``phi`` [rad] at arc length ``s`` [m]."""
 
@@ -264,6 +324,7 @@ class Scenario:
     slope_source: str = "camera"
     slope_profile: list[SlopePoint] = field(default_factory=list)
     scripted_wrench: list[ScriptedWrenchConfig] = field(default_factory=list)
+    human: HumanParams = field(default_factory=lambda: HumanParams(enabled=False))
 
     def validate(self) -> None:
         _require(
@@ -288,6 +349,7 @@ class Scenario:
         self.admittance.validate()
         self.tank.validate()
         self.observer.validate()
+        self.human.validate()
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")
         if self.slope_source == "profile":

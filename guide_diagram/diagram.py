@@ -24,10 +24,17 @@ from pathlib import Path as FilePath
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LogVectorOutput,
+    VectorLogSink,
+)
 
 from guide_diagram.admittance import VariableAdmittance
 from guide_diagram.config import AdmittanceParams, Scenario
+from guide_diagram.grip import PlanarGrip, grip_offset_B
+from guide_diagram.human import HumanModel
 from guide_diagram.ideal_base import IdealBase
 from guide_diagram.observer import DiscreteLowPass
 from guide_diagram.path import Path, PathReference
@@ -60,6 +67,13 @@ def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
         mass, inertia_zz = mass_and_inertia_zz()
         return params.resolved(mass, inertia_zz)
     return params.resolved()
+
+
+def _initial_grip_position(start_pose: list[float]) -> np.ndarray:
+    x, y, yaw = start_pose
+    r = grip_offset_B()
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([x + c * r[0] - s * r[1], y + s * r[0] + c * r[1]])
 
 
 def _add_loggers(builder: DiagramBuilder, ports: dict[str, OutputPort]) -> dict[str, VectorLogSink]:
@@ -105,11 +119,31 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
 
     # Base (ideal: exact tracking of u) and the external wrench.
     base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
-    wrench = builder.AddNamedSystem("scripted_wrench", ScriptedWrench(scenario.scripted_wrench))
     robot_pose = base.GetOutputPort("robot_pose")
     builder.Connect(admittance.GetOutputPort("velocity_command"),
                     base.GetInputPort("velocity_command"))
-    builder.Connect(wrench.GetOutputPort("wrench"), low_pass.GetInputPort("raw"))
+    scripted = builder.AddNamedSystem(
+        "scripted_wrench", ScriptedWrench(scenario.scripted_wrench)
+    )
+    applied = builder.AddNamedSystem("applied_wrench", Adder(2, 3))
+    builder.Connect(scripted.GetOutputPort("wrench"), applied.get_input_port(0))
+    grip = builder.AddNamedSystem("grip", PlanarGrip())
+    builder.Connect(robot_pose, grip.GetInputPort("robot_pose"))
+    builder.Connect(base.GetOutputPort("base_velocity"), grip.GetInputPort("base_velocity"))
+    builder.Connect(grip.GetOutputPort("wrench"), applied.get_input_port(1))
+    extra_logs = {}
+    if scenario.human.enabled:
+        hand0 = _initial_grip_position(scenario.start_pose)
+        human = builder.AddNamedSystem("human", HumanModel(scenario.human, hand0))
+        builder.Connect(grip.GetOutputPort("grip_state"), human.GetInputPort("grip_state"))
+        builder.Connect(human.GetOutputPort("force"), grip.GetInputPort("grip_force"))
+        extra_logs["p_H"] = human.GetOutputPort("human_state")
+        extra_logs["f_grip"] = human.GetOutputPort("force")
+    else:
+        no_force = builder.AddNamedSystem("no_grip_force", ConstantVectorSource(np.zeros(3)))
+        builder.Connect(no_force.get_output_port(), grip.GetInputPort("grip_force"))
+    wrench = applied
+    builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
 
     # Slope.
     profile = builder.AddNamedSystem("slope_profile", SlopeProfile(scenario.slope_profile))
@@ -145,7 +179,7 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
         "v_B": base.GetOutputPort("base_velocity"),
         "u": admittance.GetOutputPort("velocity_command"),
         "w_hat": low_pass.GetOutputPort("filtered"),
-        "w_true": wrench.GetOutputPort("wrench"),
+        "w_true": wrench.get_output_port(),
         "phi_hat": slope,
         "phi_true": slope,
         "c_k": tank.GetOutputPort("stiffness_scale"),
@@ -153,6 +187,7 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
         "tank": tank.GetOutputPort("energy"),
         "storage": admittance.GetOutputPort("storage"),
         "fell_flag": fell.get_output_port(),
+        **extra_logs,
     })
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")

@@ -1,0 +1,170 @@
+"""The simulated user on the handle: a planar walker who follows the pull (Sec. VI).
+
+The paper's participants are blindfolded and led through a rigid handle: they walk when
+the handle pulls and stop when told to. The model (all choices are ours; the paper gives
+no human model):
+
+.. math::
+
+    f_{arm} = K_a (p_G - p_H) + D_a (\\dot p_G - \\dot p_H)
+    \\qquad (\\text{on the user; } -f_{arm} + f_{osc} \\text{ on the robot's grip})
+
+    m_H \\ddot p_H = f_{arm} + \\frac{m_H}{\\tau} (v_{des} - \\dot p_H), \\qquad
+    v_{des} = v_{pref} \\tanh\\!\\Big(\\frac{|f_{pull}(t - \\delta)|}{F_{ref}}\\Big)
+              \\frac{f_{pull}(t - \\delta)}{|f_{pull}(t - \\delta)|},
+
+with f_pull = K_a (p_G - p_H) the tension felt in the arm, delta the reaction delay and
+v_des scaled by a hold-back factor or set to zero during a scripted stop (time constant
+``stop_time_constant`` then). While walking, a gait-frequency oscillation
+f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1) along the user's velocity rides on the
+handle force. The user starts at rest with the hand at the grip.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from guide_diagram.config import HumanParams
+
+#: Ranges [low, high] from which :func:`sample_participant` draws (uniform). The coupled
+#: user-admittance loop was swept on the ideal base: stiffer arms (> 450 N/m), longer delays
+#: (> 0.35 s) or a quicker walking response (pull_reference < 30 N, time constant < 1 s)
+#: give a sustained force oscillation of tens of newtons, so the ranges stay inside.
+PARTICIPANT_RANGES: dict[str, tuple[float, float]] = {
+    "mass": (60.0, 90.0),
+    "preferred_speed": (0.75, 1.1),
+    "arm_stiffness": (250.0, 400.0),
+    "arm_damping": (200.0, 300.0),
+    "reaction_delay": (0.2, 0.35),
+    "pull_reference": (30.0, 45.0),
+    "walk_time_constant": (1.0, 1.5),
+    "gait_frequency": (1.6, 2.0),
+    "oscillation_amplitude": (1.5, 4.5),
+}
+
+
+def sample_participant(rng: np.random.Generator, base: HumanParams | None = None) -> HumanParams:
+    """A simulated participant: ``base`` with the parameters of PARTICIPANT_RANGES drawn."""
+    base = base or HumanParams()
+    drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in PARTICIPANT_RANGES.items()}
+    return dataclasses.replace(base, **drawn)
+
+
+def walking_mode(params: HumanParams, t: float) -> tuple[bool, float]:
+    """(stopped, speed factor) of the scripted behaviour at time t."""
+    factor = 1.0
+    for event in params.events:
+        if event.start <= t < event.start + event.duration:
+            if event.kind == "stop":
+                return True, 0.0
+            factor = min(factor, event.factor)
+    return False, factor
+
+
+def desired_velocity(pull: np.ndarray, params: HumanParams, factor: float) -> np.ndarray:
+    """v_des for a felt pull (F_W) [m/s]."""
+    magnitude = math.hypot(pull[0], pull[1])
+    if magnitude < 1e-9:
+        return np.zeros(2)
+    speed = factor * params.preferred_speed * math.tanh(magnitude / params.pull_reference)
+    return speed * pull / magnitude
+
+
+def force_on_robot(
+    grip_state: np.ndarray, human_state: np.ndarray, params: HumanParams, t: float
+) -> np.ndarray:
+    """Planar force the hand exerts on the grip (F_W, z component 0) [N]."""
+    p_G, v_G = grip_state[:2], grip_state[2:4]
+    p_H, v_H = human_state[:2], human_state[2:4]
+    f = -(params.arm_stiffness * (p_G - p_H) + params.arm_damping * (v_G - v_H))
+    speed = math.hypot(v_H[0], v_H[1])
+    if speed > 0.05 and params.oscillation_amplitude > 0:
+        gain = params.oscillation_amplitude * min(speed / params.preferred_speed, 1.0)
+        f = f + gain * math.sin(2.0 * math.pi * params.gait_frequency * t) * v_H / speed
+    return np.array([f[0], f[1], 0.0])
+
+
+class HumanModel(LeafSystem):
+    """The user: walker state, arm spring-damper on the grip, delayed reaction to the pull.
+
+    .. pydrake_system::
+
+        name: HumanModel
+        input_ports:
+        - grip_state
+        output_ports:
+        - force
+        - human_state
+
+    ``grip_state`` = (x, y, v_x, v_y) of the grip in F_W. ``force`` is the force of the hand
+    on the grip in F_W (3, z = 0), a direct function of the grip state, the walker state and
+    time; ``human_state`` = (x, y, v_x, v_y) of the hand (state). Discrete at
+    ``params.period`` (semi-implicit Euler), with the felt pull kept in a ring buffer of
+    reaction_delay / period samples (state, so runs are deterministic and restartable).
+    """
+
+    def __init__(self, params: HumanParams, initial_position: ArrayLike) -> None:
+        super().__init__()
+        params.validate()
+        self._params = params
+        self._dt = params.period
+        self._delay_samples = int(round(params.reaction_delay / params.period))
+        p0 = np.asarray(initial_position, dtype=float)[:2]
+        self._grip_port = self.DeclareVectorInputPort("grip_state", 4)
+        self._walker_index = self.DeclareDiscreteState(BasicVector(np.r_[p0, 0.0, 0.0]))
+        # Ring buffer of the felt pull (2 per sample) followed by the write index.
+        self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "force", 3, self._calc_force,
+            prerequisites_of_calc={
+                self._grip_port.ticket(), self.xd_ticket(), self.time_ticket()
+            },
+        )
+        self.DeclareStateOutputPort("human_state", self._walker_index)
+
+    def _update(self, context: Context, state: DiscreteValues) -> None:
+        p = self._params
+        t = context.get_time()
+        grip = self._grip_port.Eval(context)
+        walker = context.get_discrete_state(self._walker_index).get_value()
+        p_H, v_H = walker[:2], walker[2:4]
+        stretch = grip[:2] - p_H
+        pull_now = p.arm_stiffness * stretch
+        f_arm = pull_now + p.arm_damping * (grip[2:4] - v_H)
+
+        n = self._delay_samples
+        if n > 0:
+            buffer = context.get_discrete_state(self._buffer_index).get_value().copy()
+            k = int(buffer[-1])
+            felt = buffer[2 * k: 2 * k + 2].copy() if t >= p.reaction_delay else np.zeros(2)
+            buffer[2 * k: 2 * k + 2] = pull_now
+            buffer[-1] = (k + 1) % n
+            state.get_mutable_vector(self._buffer_index).SetFromVector(buffer)
+        else:
+            felt = pull_now
+
+        stopped, factor = walking_mode(p, t)
+        if stopped:
+            v_des, tau = np.zeros(2), p.stop_time_constant
+        else:
+            v_des, tau = desired_velocity(felt, p, factor), p.walk_time_constant
+        a = f_arm / p.mass + (v_des - v_H) / tau
+        v_next = v_H + self._dt * a
+        p_next = p_H + self._dt * v_next
+        state.get_mutable_vector(self._walker_index).SetFromVector(np.r_[p_next, v_next])
+
+    def _calc_force(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(
+            force_on_robot(
+                self._grip_port.Eval(context),
+                context.get_discrete_state(self._walker_index).get_value(),
+                self._params,
+                context.get_time(),
+            )
+        )
