@@ -17,7 +17,6 @@ is anchored and costs nothing there. Use ``robot.hide_robot_from_perception`` on
 robot's model instance unless the camera must see the robot itself.
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass
@@ -65,7 +64,7 @@ class CameraParams:
     near: float = 0.1
     far: float = 10.0
 
-    def validate(self) -> CameraParams:
+    def validate(self) -> "CameraParams":
         """Raises ValueError naming the field and the rule; returns self."""
         for name in ("width", "height"):
             value = getattr(self, name)

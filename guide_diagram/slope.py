@@ -23,7 +23,6 @@ The pure function :func:`estimate_slope` does the work; :class:`SlopeEstimator` 
 10 Hz LeafSystem around it.
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass
@@ -60,7 +59,7 @@ class SlopeParams:
     seed: int = 0
     min_points: int = 30
 
-    def validate(self) -> SlopeParams:
+    def validate(self) -> "SlopeParams":
         """Raises ValueError naming the field and the rule; returns self."""
         for name in ("downsample", "iterations", "seed", "ransac_n", "min_points"):
             value = getattr(self, name)

@@ -44,7 +44,6 @@ n_H = R_z(-heading) n_W, and
 positive uphill in the heading direction.
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass
@@ -94,7 +93,7 @@ class TerrainParams:
     plateau_length: float = 5.0
     friction: float = 0.8
 
-    def validate(self) -> TerrainParams:
+    def validate(self) -> "TerrainParams":
         """Raises ValueError naming the field and the rule; returns self."""
         if self.layout not in LAYOUTS:
             raise ValueError(f"layout must be one of {LAYOUTS}, got {self.layout!r}")

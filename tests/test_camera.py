@@ -212,3 +212,11 @@ def test_standing_robot_reads_true_slope():
         assert abs(phi_hat - phi_true) < 0.01, (x, y, yaw, phi_hat, phi_true)
         if phi_true == 0.0:
             assert phi_hat == 0.0, (x, y, yaw)
+
+
+def test_camera_params_load_from_yaml():
+    from pydrake.common.yaml import yaml_load_typed
+
+    params = yaml_load_typed(schema=CameraParams, data="width: 320\nheight: 240\n")
+    assert (params.width, params.height, params.period) == (320, 240, 0.1)
+    assert params.camera_info().focal_y() == pytest.approx(120.0 / math.tan(0.5 * params.fov_y))

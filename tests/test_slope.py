@@ -235,3 +235,10 @@ def test_estimator_updates_and_holds_last_good_value():
     assert slope == pytest.approx(-0.1, abs=1e-5) and valid == 1.0
     slope, valid = step(plane_points_C(0.01, 0.0, yaw, X_WC))  # flat within the deadband
     assert slope == 0.0 and valid == 1.0
+
+
+def test_params_load_from_yaml():
+    from pydrake.common.yaml import yaml_load_typed
+
+    params = yaml_load_typed(schema=SlopeParams, data="downsample: 10\ndeadband: 0.03\n")
+    assert params == SlopeParams(downsample=10, deadband=0.03)

@@ -197,3 +197,13 @@ def test_add_terrain_flat_is_one_half_space():
     assert len(ids) == 1
     d = query.ComputeSignedDistanceToPoint([12.0, 0.0, 0.25])
     assert min(r.distance for r in d) == pytest.approx(0.25)
+
+
+def test_loads_from_yaml():
+    from pydrake.common.yaml import yaml_load_typed
+
+    params = yaml_load_typed(
+        schema=TerrainParams, data="layout: flat\nmax_angle_deg: 5.0\ntransition_steps: 4\n"
+    )
+    assert params == TerrainParams(layout="flat", max_angle_deg=5.0, transition_steps=4)
+    assert params.validate() is params
