@@ -82,7 +82,6 @@ applied handle force.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
@@ -90,14 +89,13 @@ from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
+from guide_diagram.config import ObserverParams
+from guide_diagram.robot import FOOT_RADIUS
+
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")
 _SINGULAR_DET = 1e-5  # |det J| below which a leg counts as singular [m^3]
 _DAMPING_SQ = 4e-4  # lambda^2 of the damped least-squares fallback, lambda = 0.02 m [m^2]
-
-
-class _HasGain(Protocol):
-    gain: float
 
 
 # --------------------------------------------------------------------------------------
@@ -142,7 +140,8 @@ def foot_force_from_torques(
 
     Solves :math:`J^T f = b = C v - \\tau_g - \\tau` (C v omitted when ``bias_leg`` is None),
     exactly when :math:`|\\det J| > 10^{-5}` m³, else by damped least squares
-    :math:`f = (J J^T + \\lambda^2 I)^{-1} J b`, :math:`\\lambda = 0.02` m.
+    :math:`f = (J J^T + \\lambda^2 I)^{-1} J b`, :math:`\\lambda = 0.02` m. Batched: every
+    argument may carry a leading leg axis (n×3×3 and n×3).
 
     Args:
         J_leg: 3×3 translational Jacobian of the foot contact point in F_W with respect to
@@ -153,29 +152,60 @@ def foot_force_from_torques(
         bias_leg: optional C(q, v) v of the leg's joints (3) [N·m].
 
     Returns:
-        f (3), the force the ground exerts on the foot, in F_W [N].
+        f (3, or n×3), the force the ground exerts on the foot, in F_W [N].
     """
-    b = -tau_leg - tau_g_leg
+    J = np.asarray(J_leg, dtype=float)
+    b = -np.asarray(tau_leg, dtype=float) - tau_g_leg
     if bias_leg is not None:
         b = b + bias_leg
-    if abs(_det3(J_leg)) > _SINGULAR_DET:
-        return np.linalg.solve(J_leg.T, b)
-    A = J_leg @ J_leg.T + _DAMPING_SQ * np.eye(3)
-    return np.linalg.solve(A, J_leg @ b)
+    Jt = np.swapaxes(J, -1, -2)
+    singular = np.abs(np.linalg.det(J)) <= _SINGULAR_DET
+    if not np.any(singular):
+        return np.linalg.solve(Jt, b[..., None])[..., 0]
+    # Damped least squares where singular (and an identity placeholder in the exact solve).
+    A = J @ Jt + _DAMPING_SQ * np.eye(3)
+    damped = np.linalg.solve(A, (J @ b[..., None]))[..., 0]
+    Jt_safe = np.where(singular[..., None, None], np.eye(3), Jt)
+    exact = np.linalg.solve(Jt_safe, b[..., None])[..., 0]
+    return np.where(singular[..., None], damped, exact)
 
 
-def _det3(J: np.ndarray) -> float:
-    (a, b, c), (d, e, f), (g, h, i) = J.tolist()
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+def _solve_transposed_3x3(J: list, b: list) -> list | None:
+    """f with J^T f = b for a 3×3 J given as nested lists, by cofactors (scalar Python,
+    about 10× cheaper than numpy on 3×3); None when |det J| <= 1e-5 m³.
+
+    With the rows r_i of J and c_0 = r_1 × r_2, c_1 = r_2 × r_0, c_2 = r_0 × r_1:
+    J^{-1} = [c_0 c_1 c_2] / det J, so f_k = c_k · b / det J.
+    """
+    (a0, a1, a2), (b0, b1, b2), (d0, d1, d2) = J
+    c00, c01, c02 = b1 * d2 - b2 * d1, b2 * d0 - b0 * d2, b0 * d1 - b1 * d0
+    det = a0 * c00 + a1 * c01 + a2 * c02
+    if abs(det) <= _SINGULAR_DET:
+        return None
+    c10, c11, c12 = d1 * a2 - d2 * a1, d2 * a0 - d0 * a2, d0 * a1 - d1 * a0
+    c20, c21, c22 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    x, y, z = b
+    return [
+        (c00 * x + c01 * y + c02 * z) / det,
+        (c10 * x + c11 * y + c12 * z) / det,
+        (c20 * x + c21 * y + c22 * z) / det,
+    ]
+
+
+def _cross(r: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Row-wise r × f for (..., 3) arrays (np.cross costs about 15 µs per call)."""
+    r0, r1, r2 = r[..., 0], r[..., 1], r[..., 2]
+    f0, f1, f2 = f[..., 0], f[..., 1], f[..., 2]
+    return np.stack((r1 * f2 - r2 * f1, r2 * f0 - r0 * f2, r0 * f1 - r1 * f0), axis=-1)
 
 
 def wrench_about_point(p_WP: np.ndarray, p_WF: np.ndarray, f_W: np.ndarray) -> np.ndarray:
     """Wrench [force; torque about P] (6) of point forces f_W (n×3) applied at p_WF (n×3)."""
     p_WF = np.reshape(p_WF, (-1, 3))
     f_W = np.reshape(f_W, (-1, 3))
-    out = np.zeros(6)
+    out = np.empty(6)
     out[:3] = f_W.sum(axis=0)
-    out[3:] = np.cross(p_WF - p_WP, f_W).sum(axis=0)
+    out[3:] = _cross(p_WF - p_WP, f_W).sum(axis=0)
     return out
 
 
@@ -275,13 +305,13 @@ class MomentumObserver(LeafSystem):
     Args:
         plant: the finalized MultibodyPlant whose state feeds ``state``; the observer keeps
             its own plant context for kinematics.
-        params: an object with a ``gain`` attribute (``config.ObserverParams``) or the gain
-            K_o itself as a number [1/s] (K_o = gain · I6).
-        period: update period [s].
+        params: ``config.ObserverParams``; K_o = ``params.gain`` · I6 [1/s].
+        period: update period [s]; None takes ``params.period`` (1 ms).
         base_body: name of the floating base body (F_B).
         legs: leg prefixes in the order of the ``stance`` flags; joints ``{leg}_{joint}`` for
             ``joint_names``, foot frames ``{leg}_FOOT``. Empty: a free body, h = m g only.
-        foot_contact_offset: contact point below the foot frame origin along -z_W [m].
+        foot_contact_offset: contact point below the foot frame origin along -z_W [m];
+            default the guide dog's foot-sphere radius (``{leg}_FOOT`` is at its centre).
         include_leg_bias: add the legs' Coriolis/centripetal torques to the force
             reconstruction.
         model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
@@ -291,21 +321,21 @@ class MomentumObserver(LeafSystem):
     def __init__(
         self,
         plant: MultibodyPlant,
-        params: _HasGain | float = 5.0,
-        period: float = 0.001,
+        params: ObserverParams | None = None,
+        period: float | None = None,
         *,
         base_body: str = "base",
         legs: Sequence[str] = LEGS,
         joint_names: Sequence[str] = LEG_JOINTS,
-        foot_contact_offset: float = 0.0,
+        foot_contact_offset: float = FOOT_RADIUS,
         include_leg_bias: bool = False,
         model_instances: Sequence[ModelInstanceIndex] | None = None,
     ) -> None:
         super().__init__()
-        if hasattr(params, "validate"):
-            params.validate()
-        gain = np.asarray(params if np.isscalar(params) else params.gain, dtype=float)
-        gain = np.array(np.broadcast_to(gain, (6,)))
+        params = ObserverParams() if params is None else params
+        params.validate()
+        period = params.period if period is None else period
+        gain = np.full(6, float(params.gain))
         _check_gain(gain, period)
         if not plant.is_finalized():
             raise ValueError("plant must be finalized")
@@ -323,9 +353,11 @@ class MomentumObserver(LeafSystem):
         self._mass = plant.CalcTotalMass(self._plant_context, self._instances)
         if not self._mass > 0:
             raise ValueError(f"model_instances must hold a positive mass (got {self._mass})")
-        self._mg_W = self._mass * plant.gravity_field().gravity_vector()
+        self._h_gravity = np.zeros(6)
+        self._h_gravity[:3] = self._mass * plant.gravity_field().gravity_vector()
         self._world = plant.world_frame()
-        self._foot_offset_W = np.array([0.0, 0.0, -float(foot_contact_offset)])
+        self._offset = float(foot_contact_offset)
+        self._offset_row = np.full(3, -self._offset)
 
         # Index maps: leg joint -> velocity index and -> actuator index.
         B = plant.MakeActuationMatrix()  # nv × nu permutation
@@ -346,6 +378,10 @@ class MomentumObserver(LeafSystem):
                 u_idx[i, j] = cols[0]
         self._v_idx = v_idx
         self._u_idx = u_idx
+        # Column selection of each leg's Jacobian block: a slice when its speeds are adjacent.
+        self._v_slice = [
+            slice(r[0], r[0] + r.size) if np.all(np.diff(r) == 1) else r for r in v_idx
+        ]
 
         nx = plant.num_multibody_states()
         self._state_port = self.DeclareVectorInputPort("state", nx)
@@ -399,32 +435,46 @@ class MomentumObserver(LeafSystem):
         plant.SetPositionsAndVelocities(ctx, x)
         p_WG = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
         L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p_WG)
-        mu = np.concatenate((L.translational(), L.rotational()))
-        h = np.zeros(6)
-        h[:3] = self._mg_W
-        stance_legs = [i for i in range(len(self._legs)) if stance[i] > 0.5]
-        if stance_legs:
-            tau_g = plant.CalcGravityGeneralizedForces(ctx)
-            bias = plant.CalcBiasTerm(ctx) if self._include_leg_bias else None
-            for i in stance_legs:
-                foot = self._feet[i]
-                X_WF = foot.CalcPoseInWorld(ctx)
-                p_FC = X_WF.rotation().inverse().multiply(self._foot_offset_W)
-                J = plant.CalcJacobianTranslationalVelocity(
-                    ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
-                )
-                vi = self._v_idx[i]
-                f = foot_force_from_torques(
-                    J[:, vi], u[self._u_idx[i]], tau_g[vi], None if bias is None else bias[vi]
-                )
-                p_WC = X_WF.translation() + self._foot_offset_W
-                h[:3] += f
-                h[3:] += np.cross(p_WC - p_WG, f)
+        mu = np.empty(6)
+        mu[:3] = L.translational()
+        mu[3:] = L.rotational()
+        h = self._h_gravity.copy()
+        legs = np.flatnonzero(np.asarray(stance)[: len(self._legs)] > 0.5)
+        if legs.size == 0:
+            return mu, h, p_WG
+        tau_g = plant.CalcGravityGeneralizedForces(ctx)
+        v_idx = self._v_idx[legs]
+        b_all = -np.asarray(u)[self._u_idx[legs]] - tau_g[v_idx]
+        if self._include_leg_bias:
+            b_all += plant.CalcBiasTerm(ctx)[v_idx]
+        gx, gy, gz = p_WG.tolist()
+        fx = fy = fz = tx = ty = tz = 0.0
+        for i, b in zip(legs.tolist(), b_all.tolist(), strict=True):
+            foot = self._feet[i]
+            X_WF = foot.CalcPoseInWorld(ctx)
+            # Contact point r = (0, 0, -offset) from the foot origin in F_W, in the foot frame.
+            p_FC = self._offset_row * X_WF.rotation().matrix()[2]
+            J = plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
+            )[:, self._v_slice[i]]
+            f = _solve_transposed_3x3(J.tolist(), b)
+            if f is None:  # near-singular leg: damped least squares
+                f = foot_force_from_torques(J, -np.asarray(b), np.zeros(3)).tolist()
+            cx, cy, cz = X_WF.translation().tolist()
+            rx, ry, rz = cx - gx, cy - gy, cz - self._offset - gz
+            f0, f1, f2 = f
+            fx += f0
+            fy += f1
+            fz += f2
+            tx += ry * f2 - rz * f1
+            ty += rz * f0 - rx * f2
+            tz += rx * f1 - ry * f0
+        h += (fx, fy, fz, tx, ty, tz)
         return mu, h, p_WG
 
     def _planar_wrench(self, w: np.ndarray, p_WG: np.ndarray) -> np.ndarray:
         X_WB = self._plant.EvalBodyPoseInWorld(self._plant_context, self._base)
-        torque_B = w[3:] + np.cross(p_WG - X_WB.translation(), w[:3])
+        torque_B = w[3:] + _cross(p_WG - X_WB.translation(), w[:3])
         yaw = yaw_of_rotation(X_WB.rotation().matrix())
         return planar_wrench_in_heading_frame(w[:3], torque_B, yaw)
 

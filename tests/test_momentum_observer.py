@@ -26,9 +26,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
+from guide_diagram.config import ObserverParams
 from guide_diagram.momentum_observer import (
     LEGS,
     MomentumObserver,
+    _solve_transposed_3x3,
     foot_force_from_torques,
     observer_linear_model,
     observer_step,
@@ -39,6 +41,7 @@ from guide_diagram.momentum_observer import (
 
 GAIN = 5.0
 DT = 0.001
+PARAMS = ObserverParams(gain=GAIN)
 HIPS = {"LF": (0.3, 0.1), "RF": (0.3, -0.1), "LH": (-0.3, 0.1), "RH": (-0.3, -0.1)}
 
 
@@ -135,6 +138,9 @@ def test_foot_force_round_trip():
         bias = rng.normal(0.0, 1.0, 3)
         tau = bias - tau_g - J.T @ f
         np.testing.assert_allclose(foot_force_from_torques(J, tau, tau_g, bias), f, rtol=1e-9)
+        # The scalar cofactor solve used in the loop agrees with numpy.
+        b = (bias - tau_g - tau).tolist()
+        np.testing.assert_allclose(_solve_transposed_3x3(J.tolist(), b), f, rtol=1e-9)
         # Without the bias term the bias torques are read as a foot force.
         np.testing.assert_allclose(
             foot_force_from_torques(J, tau, tau_g), f - np.linalg.solve(J.T, bias), rtol=1e-9
@@ -143,8 +149,15 @@ def test_foot_force_round_trip():
 
 def test_foot_force_bounded_at_singular_jacobian():
     J = np.array([[0.0, 0.0, 0.0], [0.0, 0.3, 0.1], [0.2, 0.0, 0.0]])  # rank 2
-    f = foot_force_from_torques(J, np.array([1.0, 2.0, 3.0]), np.zeros(3))
+    tau = np.array([1.0, 2.0, 3.0])
+    f = foot_force_from_torques(J, tau, np.zeros(3))
     assert np.all(np.isfinite(f)) and np.linalg.norm(f) < 1e4
+    assert _solve_transposed_3x3(J.tolist(), (-tau).tolist()) is None
+    # Batched: a singular and a regular leg together.
+    J2 = np.stack([J, np.eye(3)])
+    f2 = foot_force_from_torques(J2, np.stack([tau, tau]), np.zeros((2, 3)))
+    np.testing.assert_allclose(f2[0], f)
+    np.testing.assert_allclose(f2[1], -tau)
 
 
 def test_wrench_about_point_by_hand():
@@ -184,8 +197,12 @@ def test_linear_model_and_paper_bandwidth():
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"params": -1.0}, "gain"), ({"params": 5.0, "period": 0.0}, "period"),
-     ({"params": 2000.0}, "gain * period"), ({"foot_contact_offset": -0.1}, "foot_contact_offset")],
+    [
+        ({"params": ObserverParams(gain=-1.0)}, "gain"),
+        ({"period": 0.0}, "period"),
+        ({"params": ObserverParams(gain=2000.0)}, "gain * period"),
+        ({"foot_contact_offset": -0.1}, "foot_contact_offset"),
+    ],
 )
 def test_bad_parameters_raise(kwargs, field):
     with pytest.raises(ValueError, match=re.escape(field)):
@@ -199,7 +216,7 @@ def test_bad_parameters_raise(kwargs, field):
 
 def test_structure():
     plant = build_plant()
-    obs = MomentumObserver(plant, GAIN)
+    obs = MomentumObserver(plant, PARAMS, foot_contact_offset=0.0)
     assert obs.num_input_ports() == 3 and obs.num_output_ports() == 2
     assert obs.GetInputPort("state").size() == plant.num_multibody_states()
     assert obs.GetInputPort("joint_torques").size() == 12
@@ -214,37 +231,55 @@ def test_structure():
     assert obs.mass == pytest.approx(30.0 + 4 * 3.0)
 
 
-def test_reconstructed_ground_reactions_enter_h():
-    """Torques made from known foot forces (quasi-static) give h = m g + their CoM wrench."""
+@pytest.mark.parametrize("offset, bias", [(0.0, False), (0.03, False), (0.03, True)])
+def test_reconstructed_ground_reactions_enter_h(offset, bias):
+    """Torques made from known foot forces give h = m g + their wrench about the CoM.
+
+    Quasi-static (v = 0) without the bias option; with it, moving legs and
+    tau = C v - tau_g - J^T f. The contact point sits ``offset`` below the foot frame.
+    """
     plant = build_plant()
-    obs = MomentumObserver(plant, GAIN)
+    obs = MomentumObserver(plant, PARAMS, foot_contact_offset=offset, include_leg_bias=bias)
     rng = np.random.default_rng(3)
     x = nominal_state(plant, rng)
-    x[plant.num_positions():] = 0.0  # quasi-static: no bias term
+    if not bias:
+        x[plant.num_positions():] = 0.0
     ctx = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(ctx, x)
-    tau_v = -plant.CalcGravityGeneralizedForces(ctx)  # generalized joint torques, v order
+    # Generalized joint torques in velocity order.
+    tau_v = -plant.CalcGravityGeneralizedForces(ctx) + (plant.CalcBiasTerm(ctx) if bias else 0)
     stance = np.array([1.0, 0.0, 1.0, 1.0])
-    p_WF, f_W = [], []
+    p_WC, f_W = [], []
     for i, leg in enumerate(LEGS):
         if not stance[i]:
             continue
         foot = plant.GetFrameByName(f"{leg}_FOOT")
-        J = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, foot, np.zeros(3), plant.world_frame(), plant.world_frame()
-        )
+        X_WF = foot.CalcPoseInWorld(ctx)
+        p_FC = X_WF.rotation().inverse() @ np.array([0.0, 0.0, -offset])
+        W = plant.world_frame()
+        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot, p_FC, W, W)
         f = rng.normal(0.0, 60.0, 3) + [0, 0, 120.0]
-        tau_v -= J.T @ f  # only this leg's rows of J are non-zero among leg joints
-        p_WF.append(foot.CalcPoseInWorld(ctx).translation())
+        tau_v -= J.T @ f  # among the joints, only this leg's rows of J are non-zero
+        p_WC.append(X_WF @ p_FC)
         f_W.append(f)
-    # The swing leg carries no force: only its gravity is balanced.
-    u = plant.MakeActuationMatrix().T @ tau_v  # to actuator order
+    # The swing leg carries no force: its torques only balance its own gravity.
+    u = plant.MakeActuationMatrix().T @ tau_v  # to the (shuffled) actuator order
     mu, h, p_WG = obs.calc_momentum_and_h(x, u, stance)
     np.testing.assert_allclose(p_WG, plant.CalcCenterOfMassPositionInWorld(ctx), atol=1e-12)
-    expected = wrench_about_point(p_WG, np.array(p_WF), np.array(f_W))
+    expected = wrench_about_point(p_WG, np.array(p_WC), np.array(f_W))
     expected[:3] += obs.mass * np.array([0.0, 0.0, -9.81])
-    np.testing.assert_allclose(h, expected, atol=1e-2)
-    np.testing.assert_allclose(mu, 0.0, atol=1e-12)
+    np.testing.assert_allclose(h, expected, atol=1e-8)
+    L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, p_WG)
+    np.testing.assert_allclose(mu, np.r_[L.translational(), L.rotational()], atol=1e-12)
+    # Torques on the swing leg RF are ignored, and counted once it is flagged as stance.
+    tau_swing = np.zeros(plant.num_velocities())
+    j = plant.GetJointByName("RF_KFE").velocity_start()
+    tau_swing[j] = 10.0
+    u2 = u + plant.MakeActuationMatrix().T @ tau_swing
+    _, h2, _ = obs.calc_momentum_and_h(x, u2, stance)
+    np.testing.assert_allclose(h2, h, atol=1e-8)
+    _, h4, _ = obs.calc_momentum_and_h(x, u2, np.ones(4))
+    assert np.abs(h4 - h).max() > 10.0
 
 
 class JointPd(LeafSystem):
@@ -278,7 +313,7 @@ def _simulate_free_body(F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None):
     plant = builder.AddSystem(MultibodyPlant(DT))
     add_test_quadruped(plant)
     plant.Finalize()
-    obs = builder.AddSystem(MomentumObserver(plant, GAIN))
+    obs = builder.AddSystem(MomentumObserver(plant, PARAMS, foot_contact_offset=0.0))
     base = plant.GetBodyByName("base")
     force = ExternallyAppliedSpatialForce()
     force.body_index = base.index()
