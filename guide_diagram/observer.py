@@ -22,8 +22,15 @@ def low_pass_step(y_prev: np.ndarray, x: np.ndarray, alpha: float) -> np.ndarray
 def low_pass_bandwidth_hz(alpha: float, period: float) -> float:
     """-3 dB frequency of y_k = a y_k-1 + (1-a) x_k sampled at 1/period [Hz].
 
-    Solves |H(e^{jw})|^2 = 1/2 with H(z) = (1-a) / (1 - a z^-1).
+    Solves |H(e^{jw})|^2 = 1/2 with H(z) = (1-a) / (1 - a z^-1). The gain only falls to
+    -3 dB below Nyquist when alpha > 3 - 2 sqrt(2) (about 0.17); smaller alphas raise.
     """
+    if not period > 0:
+        raise ValueError(f"period must be > 0 (got {period})")
+    if not 3.0 - 2.0 * np.sqrt(2.0) < alpha < 1.0:
+        raise ValueError(
+            f"alpha must be in (3 - 2 sqrt(2), 1) for a -3 dB point below Nyquist (got {alpha})"
+        )
     cos_w = 1.0 - (1.0 - alpha) ** 2 / (2.0 * alpha)
     return float(np.arccos(cos_w) / (2.0 * np.pi * period))
 
