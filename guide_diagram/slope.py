@@ -222,3 +222,35 @@ class SlopeEstimator(LeafSystem):
             discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 1.0)
         else:
             discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 0.0)
+
+
+def slope_error_summary(
+    t: ArrayLike, phi_hat: ArrayLike, phi_true: ArrayLike, window: float = 1.0
+) -> dict[str, float]:
+    """Tracking error of a logged slope estimate on the slope, away from transitions.
+
+    The issue's walking target: median |phi_hat - phi_true| on the slope (samples where
+    phi_true != 0), leaving out samples within ``window`` seconds of any change of
+    phi_true (a transition seen by the camera: it then looks at two planes). Returns
+    ``median``, ``p90``, ``max`` (rad) and ``count`` of the samples kept (NaN stats
+    when none is left).
+    """
+    t, phi_hat, phi_true = (np.asarray(a, float).ravel() for a in (t, phi_hat, phi_true))
+    if not (t.shape == phi_hat.shape == phi_true.shape):
+        raise ValueError("t, phi_hat and phi_true must have the same length")
+    if not window >= 0.0:
+        raise ValueError(f"window must be >= 0, got {window}")
+    changes = t[1:][np.diff(phi_true) != 0.0]
+    keep = phi_true != 0.0
+    if changes.size:
+        distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
+        keep &= distance > window
+    err = np.abs(phi_hat[keep] - phi_true[keep])
+    if err.size == 0:
+        return {"median": math.nan, "p90": math.nan, "max": math.nan, "count": 0}
+    return {
+        "median": float(np.median(err)),
+        "p90": float(np.percentile(err, 90)),
+        "max": float(err.max()),
+        "count": int(err.size),
+    }

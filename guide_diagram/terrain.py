@@ -169,6 +169,29 @@ def profile(params: TerrainParams) -> Profile:
     return Profile(x, z, angles)
 
 
+def slope_sections(params: TerrainParams) -> dict[str, tuple[float, float]]:
+    """x_W ranges (start, end) of the playground's parts, for scenario paths and metrics.
+
+    Keys: ``ramp_up`` and ``ramp_down`` (whole ramps, transitions included),
+    ``ramp_up_constant`` and ``ramp_down_constant`` (the parts at ``max_angle_deg``),
+    ``plateau``. Empty for the flat layout. The slope spans
+    ``slope_center_y -+ slope_width / 2`` in y_W.
+    """
+    prof = profile(params)
+    if prof.x.size == 0:
+        return {}
+    x0, lt, ls = params.slope_start_x, params.transition_length, params.slope_length
+    x_top = x0 + ls
+    x_down = x_top + params.plateau_length
+    return {
+        "ramp_up": (x0, x_top),
+        "ramp_up_constant": (x0 + lt, x_top - lt),
+        "plateau": (x_top, x_down),
+        "ramp_down": (x_down, x_down + ls),
+        "ramp_down_constant": (x_down + lt, x_down + ls - lt),
+    }
+
+
 def _in_strip(params: TerrainParams, prof: Profile, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     if prof.x.size == 0:
         return np.zeros(np.broadcast(x, y).shape, dtype=bool)

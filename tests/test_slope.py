@@ -242,3 +242,23 @@ def test_params_load_from_yaml():
 
     params = yaml_load_typed(schema=SlopeParams, data="downsample: 10\ndeadband: 0.03\n")
     assert params == SlopeParams(downsample=10, deadband=0.03)
+
+
+def test_slope_error_summary_excludes_flat_and_transitions():
+    from guide_diagram.slope import slope_error_summary
+
+    t = np.arange(0.0, 10.0, 0.1)
+    phi_true = np.where(t < 3.0, 0.0, np.where(t < 6.0, 0.1, 0.15))
+    phi_hat = phi_true + np.where(t < 4.0, 0.05, 0.002)  # big error only near t = 3
+    phi_hat[(t > 6.0) & (t < 7.0)] = 0.1  # lag at the second transition
+    phi_hat[t > 8.95] = 0.15 + 0.01  # the last second off by 0.01
+    summary = slope_error_summary(t, phi_hat, phi_true, window=1.0)
+    # Kept: 4.1 <= t <= 4.9 (0.002) and 7.1 <= t (0.002, or 0.01 from t = 9.0).
+    kept = ((t > 4.0 + 1e-9) & (t < 5.0 - 1e-9)) | (t > 7.0 + 1e-9)
+    assert summary["count"] == kept.sum()
+    expected = np.abs(phi_hat - phi_true)[kept]
+    assert summary["median"] == pytest.approx(np.median(expected))
+    assert summary["max"] == pytest.approx(0.01)
+    assert slope_error_summary(t, 0 * t, 0 * t)["count"] == 0
+    with pytest.raises(ValueError, match="same length"):
+        slope_error_summary(t, phi_hat[:-1], phi_true)

@@ -207,3 +207,18 @@ def test_loads_from_yaml():
     )
     assert params == TerrainParams(layout="flat", max_angle_deg=5.0, transition_steps=4)
     assert params.validate() is params
+
+
+def test_slope_sections():
+    from guide_diagram.terrain import slope_sections
+
+    sections = slope_sections(P)
+    assert sections["ramp_up"] == pytest.approx((3.0, 28.0))
+    assert sections["plateau"] == pytest.approx((28.0, 33.0))
+    assert sections["ramp_down"] == pytest.approx((33.0, 58.0))
+    for name, angle in [("ramp_up_constant", A), ("ramp_down_constant", -A)]:
+        lo, hi = sections[name]
+        x = np.linspace(lo + 1e-9, hi - 1e-9, 50)
+        np.testing.assert_allclose(slope_at(P, x, 0.0 * x, 0.0), angle)
+        assert slope_at(P, lo - 0.01, 0.0, 0.0) != pytest.approx(angle)
+    assert slope_sections(TerrainParams(layout="flat")) == {}
