@@ -230,13 +230,19 @@ class SlopeEstimator(LeafSystem):
 
 
 def slope_error_summary(
-    t: ArrayLike, phi_hat: ArrayLike, phi_true: ArrayLike, window: float = 1.0
+    t: ArrayLike,
+    phi_hat: ArrayLike,
+    phi_true: ArrayLike,
+    window: float = 1.0,
+    change_tol: float = 1e-3,
 ) -> dict[str, float]:
     """Tracking error of a logged slope estimate on the slope, away from transitions.
 
     The issue's walking target: median |phi_hat - phi_true| on the slope (samples where
-    phi_true != 0), leaving out samples within ``window`` seconds of any change of
-    phi_true (a transition seen by the camera: it then looks at two planes). Returns
+    |phi_true| > ``change_tol``), leaving out samples within ``window`` seconds of a
+    change of phi_true by more than ``change_tol`` between samples (a transition seen by
+    the camera, which then looks at two planes; the tolerance ignores the tiny changes
+    that heading wobble makes while walking). Returns
     ``median``, ``p90``, ``max`` (rad) and ``count`` of the samples kept (NaN stats
     when none is left).
     """
@@ -245,8 +251,8 @@ def slope_error_summary(
         raise ValueError("t, phi_hat and phi_true must have the same length")
     if not window >= 0.0:
         raise ValueError(f"window must be >= 0, got {window}")
-    changes = t[1:][np.diff(phi_true) != 0.0]
-    keep = phi_true != 0.0
+    changes = t[1:][np.abs(np.diff(phi_true)) > change_tol]
+    keep = np.abs(phi_true) > change_tol
     if changes.size:
         distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
         keep &= distance > window

@@ -262,3 +262,15 @@ def test_slope_error_summary_excludes_flat_and_transitions():
     assert slope_error_summary(t, 0 * t, 0 * t)["count"] == 0
     with pytest.raises(ValueError, match="same length"):
         slope_error_summary(t, phi_hat[:-1], phi_true)
+
+
+def test_slope_error_summary_ignores_heading_wobble():
+    from guide_diagram.slope import slope_error_summary
+
+    t = np.arange(0.0, 10.0, 0.1)
+    wobble = 1e-5 * np.sin(7.0 * t)
+    phi_true = np.where(t < 3.0, 0.0, 0.148) + wobble
+    phi_hat = np.where(t < 3.0, 0.0, 0.148 + 0.004)
+    summary = slope_error_summary(t, phi_hat, phi_true)
+    assert summary["count"] == np.sum(t > 4.0 + 1e-9)
+    assert summary["median"] == pytest.approx(0.004, abs=2e-5)
