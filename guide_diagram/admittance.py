@@ -31,6 +31,25 @@ from guide_diagram.config import AdmittanceParams
 from guide_diagram.path import wrap_angle
 
 
+def _expm(A: np.ndarray) -> np.ndarray:
+    """Matrix exponential; a Taylor series for the small matrices of one 10 ms step.
+
+    For ||A||_1 <= 0.5 the terms beyond order 16 are below 1e-18 relative, so the series
+    is exact to machine precision and much cheaper than scipy's Pade (which is the
+    fallback for larger steps).
+    """
+    if np.abs(A).sum(axis=0).max() > 0.5:
+        return expm(A)
+    E = np.eye(A.shape[0])
+    term = np.eye(A.shape[0])
+    for n in range(1, 17):
+        term = term @ A / n
+        E += term
+        if np.abs(term).max() < 1e-18:
+            break
+    return E
+
+
 @lru_cache(maxsize=512)
 def _axis_transition(m: float, k: float, d: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact ZOH discretisation of m x'' + d x' + k x = f: x_{k+1} = Phi x_k + Gamma f."""
@@ -39,7 +58,7 @@ def _axis_transition(m: float, k: float, d: float, dt: float) -> tuple[np.ndarra
     A[1, 0] = -k / m
     A[1, 1] = -d / m
     A[1, 2] = 1.0 / m
-    E = expm(A * dt)
+    E = _expm(A * dt)
     return E[:2, :2].copy(), E[:2, 2].copy()
 
 

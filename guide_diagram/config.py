@@ -18,6 +18,10 @@ from typing import Union
 
 from pydrake.common.yaml import yaml_load_typed
 
+from guide_diagram.camera import CameraParams
+from guide_diagram.slope import SlopeParams
+from guide_diagram.terrain import TerrainParams
+
 POLICIES = ("N", "U", "D")
 LOCOMOTION_MODES = ("trot", "ideal")
 SLOPE_SOURCES = ("camera", "profile")
@@ -272,7 +276,7 @@ class HumanParams:
     stop_time_constant: float = 0.2
     gait_frequency: float = 1.8
     oscillation_amplitude: float = 3.0
-    period: float = 0.001
+    period: float = 0.005
     events: list[HumanEvent] = field(default_factory=list)
 
     def validate(self, prefix: str = "human") -> None:
@@ -323,6 +327,9 @@ class Scenario:
     observer: ObserverParams = field(default_factory=ObserverParams)
     slope_source: str = "camera"
     slope_profile: list[SlopePoint] = field(default_factory=list)
+    terrain: TerrainParams = field(default_factory=lambda: TerrainParams(layout="flat"))
+    camera: CameraParams = field(default_factory=CameraParams)
+    slope: SlopeParams = field(default_factory=SlopeParams)
     scripted_wrench: list[ScriptedWrenchConfig] = field(default_factory=list)
     human: HumanParams = field(default_factory=lambda: HumanParams(enabled=False))
 
@@ -350,6 +357,11 @@ class Scenario:
         self.tank.validate()
         self.observer.validate()
         self.human.validate()
+        for name in ("terrain", "camera", "slope"):
+            try:
+                getattr(self, name).validate()
+            except ValueError as e:
+                raise ValueError(f"{name}.{e}") from e
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")
         if self.slope_source == "profile":

@@ -32,14 +32,19 @@ from pydrake.systems.primitives import (
 )
 
 from guide_diagram.admittance import VariableAdmittance
+from guide_diagram.camera import add_depth_camera_on_frame
 from guide_diagram.config import AdmittanceParams, Scenario
 from guide_diagram.grip import PlanarGrip, grip_offset_B
+from guide_diagram.ground_truth import TrueSlope
 from guide_diagram.human import HumanModel
 from guide_diagram.ideal_base import IdealBase
+from guide_diagram.ideal_scene import add_kinematic_scene
 from guide_diagram.observer import DiscreteLowPass
 from guide_diagram.path import Path, PathReference
 from guide_diagram.policies import SlopeScheduler
+from guide_diagram.robot import CAMERA_FRAME
 from guide_diagram.scripted_wrench import ScriptedWrench
+from guide_diagram.slope import SlopeEstimator
 from guide_diagram.slope_profile import SlopeProfile
 from guide_diagram.tank import EnergyTank
 
@@ -93,11 +98,6 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
             f"locomotion {scenario.locomotion!r} is not available yet in this build; "
             "use locomotion: ideal"
         )
-    if scenario.slope_source == "camera":
-        raise ValueError(
-            f"slope_source {scenario.slope_source!r} needs the camera pipeline, which "
-            "locomotion: ideal does not provide yet; use slope_source: profile"
-        )
     adm = resolve_admittance(scenario)
     period = scenario.control_period
     path = scenario.path.build()
@@ -145,10 +145,32 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     wrench = applied
     builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
 
-    # Slope.
-    profile = builder.AddNamedSystem("slope_profile", SlopeProfile(scenario.slope_profile))
-    builder.Connect(reference.GetOutputPort("arc_length"), profile.GetInputPort("arc_length"))
-    slope = profile.GetOutputPort("slope")
+    # Slope: RANSAC on the depth camera (Sec. V), or a profile phi(s) from the scenario.
+    if scenario.slope_source == "camera":
+        scene = add_kinematic_scene(builder, scenario.terrain)
+        builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
+        camera = add_depth_camera_on_frame(
+            builder, scene.plant, scene.scene_graph,
+            scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
+        )
+        estimator = builder.AddNamedSystem(
+            "slope_estimator", SlopeEstimator(scenario.slope, period=scenario.camera.period)
+        )
+        builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
+        builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
+        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
+        slope = estimator.GetOutputPort("slope")
+        truth = builder.AddNamedSystem("true_slope", TrueSlope(scenario.terrain))
+        builder.Connect(robot_pose, truth.GetInputPort("robot_pose"))
+        slope_true = truth.GetOutputPort("slope")
+        extra_logs["slope_valid"] = estimator.GetOutputPort("valid")
+    else:
+        profile = builder.AddNamedSystem(
+            "slope_profile", SlopeProfile(scenario.slope_profile)
+        )
+        builder.Connect(reference.GetOutputPort("arc_length"),
+                        profile.GetInputPort("arc_length"))
+        slope = slope_true = profile.GetOutputPort("slope")
     builder.Connect(slope, scheduler.GetInputPort("slope"))
 
     # Admittance loop.
@@ -181,7 +203,7 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
         "w_hat": low_pass.GetOutputPort("filtered"),
         "w_true": wrench.get_output_port(),
         "phi_hat": slope,
-        "phi_true": slope,
+        "phi_true": slope_true,
         "c_k": tank.GetOutputPort("stiffness_scale"),
         "c_d": scheduler.GetOutputPort("damping_scale"),
         "tank": tank.GetOutputPort("energy"),

@@ -116,7 +116,7 @@ class HumanModel(LeafSystem):
         self._delay_samples = int(round(params.reaction_delay / params.period))
         p0 = np.asarray(initial_position, dtype=float)[:2]
         self._grip_port = self.DeclareVectorInputPort("grip_state", 4)
-        self._walker_index = self.DeclareDiscreteState(BasicVector(np.r_[p0, 0.0, 0.0]))
+        self._walker_index = self.DeclareDiscreteState(BasicVector([p0[0], p0[1], 0.0, 0.0]))
         # Ring buffer of the felt pull (2 per sample) followed by the write index.
         self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
@@ -157,7 +157,9 @@ class HumanModel(LeafSystem):
         a = f_arm / p.mass + (v_des - v_H) / tau
         v_next = v_H + self._dt * a
         p_next = p_H + self._dt * v_next
-        state.get_mutable_vector(self._walker_index).SetFromVector(np.r_[p_next, v_next])
+        state.get_mutable_vector(self._walker_index).SetFromVector(
+            [p_next[0], p_next[1], v_next[0], v_next[1]]
+        )
 
     def _calc_force(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(

@@ -10,7 +10,25 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
-from pydrake.systems.framework import BasicVector, Context, ContinuousState, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+
+def integrate_body_twist(pose: ArrayLike, twist_B: ArrayLike, dt: float) -> np.ndarray:
+    """Exact SE(2) motion over dt under a constant body twist (v_x, v_y, w_z) in F_B.
+
+    .. math::  p(t + dt) = p(t) + R(\\psi) \\int_0^{dt} R(w \\tau) v\\, d\\tau,
+               \\quad \\psi(t + dt) = \\psi + w\\, dt
+    """
+    x, y, yaw = (float(v) for v in pose)
+    vx, vy, w = (float(v) for v in twist_B)
+    theta = w * dt
+    if abs(theta) < 1e-9:
+        a, b = dt * (1.0 - theta * theta / 6.0), dt * theta / 2.0
+    else:
+        a, b = math.sin(theta) / w, (1.0 - math.cos(theta)) / w
+    dx_B, dy_B = a * vx - b * vy, b * vx + a * vy
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([x + c * dx_B - s * dy_B, y + s * dx_B + c * dy_B, yaw + theta])
 
 
 class IdealBase(LeafSystem):
@@ -25,36 +43,33 @@ class IdealBase(LeafSystem):
         - robot_pose
         - base_velocity
 
-    Continuous state p_B = (x, y, yaw) in F_W with
-
-    .. math::  \\dot x = \\cos\\psi\\, u_x - \\sin\\psi\\, u_y, \\quad
-               \\dot y = \\sin\\psi\\, u_x + \\cos\\psi\\, u_y, \\quad \\dot\\psi = u_z,
-
-    u = (v_x, v_y, w_z) in F_B. The command is a held (state) output of the admittance, so
-    the integrator sees a piecewise-constant input. ``robot_pose`` is the state;
-    ``base_velocity`` (the twist in F_B) equals the command.
+    Discrete state p_B = (x, y, yaw) in F_W and the twist being followed, updated every
+    ``period`` by :func:`integrate_body_twist` (exact for a command held over the step).
+    The admittance's command is itself held for 10 ms, so with the default 1 ms period the
+    only approximation is that a new command takes effect one base step (1 ms) after the
+    admittance computes it. ``robot_pose`` and ``base_velocity`` (the twist in F_B the base
+    is moving with) are state outputs.
     """
 
-    def __init__(self, initial_pose: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+    def __init__(self, initial_pose: ArrayLike = (0.0, 0.0, 0.0), period: float = 1e-3) -> None:
         super().__init__()
         pose0 = np.asarray(initial_pose, dtype=float)
         if pose0.shape != (3,) or not np.all(np.isfinite(pose0)):
             raise ValueError(f"initial_pose must be 3 finite numbers (got {initial_pose!r})")
+        if not period > 0:
+            raise ValueError(f"period must be > 0 (got {period})")
+        self._period = period
         self._command_port = self.DeclareVectorInputPort("velocity_command", 3)
-        self._state_index = self.DeclareContinuousState(BasicVector(pose0), 0, 0, 3)
-        self.DeclareStateOutputPort("robot_pose", self._state_index)
-        self.DeclareVectorOutputPort(
-            "base_velocity", 3, self._calc_base_velocity,
-            prerequisites_of_calc={self._command_port.ticket()},
-        )
+        self._pose_index = self.DeclareDiscreteState(BasicVector(pose0))
+        self._twist_index = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("robot_pose", self._pose_index)
+        self.DeclareStateOutputPort("base_velocity", self._twist_index)
 
-    def DoCalcTimeDerivatives(self, context: Context, derivatives: ContinuousState) -> None:
-        yaw = context.get_continuous_state_vector().GetAtIndex(2)
+    def _update(self, context: Context, state: DiscreteValues) -> None:
         u = self._command_port.Eval(context)
-        c, s = math.cos(yaw), math.sin(yaw)
-        derivatives.get_mutable_vector().SetFromVector(
-            [c * u[0] - s * u[1], s * u[0] + c * u[1], u[2]]
+        pose = context.get_discrete_state(self._pose_index).get_value()
+        state.get_mutable_vector(self._pose_index).SetFromVector(
+            integrate_body_twist(pose, u, self._period)
         )
-
-    def _calc_base_velocity(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._command_port.Eval(context))
+        state.get_mutable_vector(self._twist_index).SetFromVector(u)

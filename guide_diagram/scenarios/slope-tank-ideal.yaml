@@ -1,0 +1,22 @@
+# Paper Fig. 4 with the ideal base (locomotion: ideal): a straight path over the
+# playground hill: flat, uphill, plateau, downhill, flat. Stiffness policy U, damping
+# policy D, the user following, and holding back for a moment at the foot of the uphill
+# so the stiffness rise meets a large pose error and the tank has real work to do.
+# The base rides on the terrain so the depth camera sees the slopes (slope_source camera).
+name: slope-tank-ideal
+locomotion: ideal
+duration: 150.0
+start_pose: [0.0, 0.0, 0.0]
+terrain: {layout: playground}
+path:
+  speed: 0.5
+  segments:
+  - !Line {start: [0.0, 0.0], end: [62.0, 0.0]}
+  - !Line {start: [62.0, 0.0], end: [64.0, 0.0]}
+stiffness_policy: U
+damping_policy: D
+slope_source: camera
+human:
+  enabled: true
+  events:
+  - {kind: hold_back, start: 6.0, duration: 4.0, factor: 0.0}
