@@ -81,10 +81,15 @@ def test_blocked_increase_holds_stiffness_and_stores_dissipation(tank_params):
     e, c = tank_step(0.5, 1.0, 1.2, ep, ev, d * np.eye(2), K_N, DT, tank_params)
     assert c == 1.0
     assert e == pytest.approx(0.5 + 0.0455, abs=1e-14)
-    # Exactly at the bound is still allowed (e >= e_min in eq. 6).
-    e_exact = 0.1 - 0.0455 + 1.0
-    e, c = tank_step(e_exact, 1.0, 1.2, ep, ev, d * np.eye(2), K_N, DT, tank_params)
-    assert c == 1.2 and e == pytest.approx(0.1, abs=1e-12)
+    # Landing exactly on the bound is still allowed (e >= e_min in eq. 6); binary-exact
+    # numbers: injected = 0.5 * 0.25 * 40 * 0.25 = 1.25, candidate = 1.5 - 1.25 = e_min.
+    params = TankParams(e_min=0.25, e_init=0.5, e_max=3.0)
+    e, c = tank_step(1.5, 1.0, 1.25, [0.5, 0.0], [0.0, 0.0], d * np.eye(2), K_N, DT, params)
+    assert (e, c) == (0.25, 1.25)
+    # Just below it is refused.
+    e, c = tank_step(1.5 - 2**-20, 1.0, 1.25, [0.5, 0.0], [0.0, 0.0], d * np.eye(2), K_N, DT,
+                     params)
+    assert (e, c) == (1.5 - 2**-20, 1.0)
 
 
 def test_saturates_at_e_max(tank_params):
