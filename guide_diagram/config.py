@@ -25,6 +25,7 @@ from guide_diagram.terrain import TerrainParams
 POLICIES = ("N", "U", "D")
 LOCOMOTION_MODES = ("trot", "ideal")
 SLOPE_SOURCES = ("camera", "profile")
+HUMAN_EVENT_KINDS = ("stop", "hold_back", "pull_back")
 
 
 def _require(condition: bool, message: str) -> None:
@@ -237,8 +238,9 @@ class HumanEvent:
     """A scripted change of the user's walking, from ``start`` for ``duration`` [s].
 
     ``kind``: ``stop`` (the user stands still, then resumes: the study's stop at about
-    20 s for 3 s) or ``hold_back`` (the user walks at ``factor`` times the speed the pull
-    asks for, e.g. hesitating at the foot of a slope).
+    20 s for 3 s), ``hold_back`` (the user walks at ``factor`` times the speed the pull
+    asks for, e.g. hesitating) or ``pull_back`` (the user steps back, against the pull, at
+    ``factor`` times the preferred speed: the robot is drawn behind its reference).
     """
 
     kind: str = "stop"
@@ -247,8 +249,8 @@ class HumanEvent:
     factor: float = 0.0
 
     def validate(self, prefix: str = "human.events") -> None:
-        _require(self.kind in ("stop", "hold_back"),
-                 f"{prefix}.kind must be 'stop' or 'hold_back' (got {self.kind!r})")
+        _require(self.kind in HUMAN_EVENT_KINDS,
+                 f"{prefix}.kind must be one of {HUMAN_EVENT_KINDS} (got {self.kind!r})")
         _require(self.start >= 0, f"{prefix}.start must be >= 0 (got {self.start})")
         _positive(self.duration, f"{prefix}.duration")
         _require(0.0 <= self.factor <= 1.0, f"{prefix}.factor must be in [0, 1]")

@@ -14,10 +14,10 @@ no human model):
               \\frac{f_{pull}(t - \\delta)}{|f_{pull}(t - \\delta)|},
 
 with f_pull = K_a (p_G - p_H) the tension felt in the arm, delta the reaction delay and
-v_des scaled by a hold-back factor or set to zero during a scripted stop (time constant
-``stop_time_constant`` then). While walking, a gait-frequency oscillation
-f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1) along the user's velocity rides on the
-handle force. The user starts at rest with the hand at the grip.
+v_des scaled by a hold-back factor, set to zero during a scripted stop or reversed when
+the user pulls back (braced on the legs: time constant ``stop_time_constant`` then).
+While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1)
+along the user's velocity rides on the handle force. The user starts at rest, hand at the grip.
 """
 
 from __future__ import annotations
@@ -56,12 +56,20 @@ def sample_participant(rng: np.random.Generator, base: HumanParams | None = None
 
 
 def walking_mode(params: HumanParams, t: float) -> tuple[bool, float]:
-    """(stopped, speed factor) of the scripted behaviour at time t."""
+    """(planted, speed factor) of the scripted behaviour at time t.
+
+    ``planted``: the user braces with the legs (stop, pull back), so v_des is tracked with
+    the short ``stop_time_constant``. The factor scales v_des: 1 when walking normally,
+    ``factor`` when holding back, 0 when stopped and ``-factor`` (times the preferred
+    speed, see :func:`desired_velocity`) when pulling back.
+    """
     factor = 1.0
     for event in params.events:
         if event.start <= t < event.start + event.duration:
             if event.kind == "stop":
                 return True, 0.0
+            if event.kind == "pull_back":
+                return True, -event.factor
             factor = min(factor, event.factor)
     return False, factor
 
@@ -71,6 +79,8 @@ def desired_velocity(pull: np.ndarray, params: HumanParams, factor: float) -> np
     magnitude = math.hypot(pull[0], pull[1])
     if magnitude < 1e-9:
         return np.zeros(2)
+    if factor < 0.0:  # pulling back: step back against the pull at a set speed
+        return factor * params.preferred_speed * pull / magnitude
     speed = factor * params.preferred_speed * math.tanh(magnitude / params.pull_reference)
     return speed * pull / magnitude
 
@@ -149,11 +159,9 @@ class HumanModel(LeafSystem):
         else:
             felt = pull_now
 
-        stopped, factor = walking_mode(p, t)
-        if stopped:
-            v_des, tau = np.zeros(2), p.stop_time_constant
-        else:
-            v_des, tau = desired_velocity(felt, p, factor), p.walk_time_constant
+        planted, factor = walking_mode(p, t)
+        v_des = desired_velocity(felt, p, factor)
+        tau = p.stop_time_constant if planted else p.walk_time_constant
         a = f_arm / p.mass + (v_des - v_H) / tau
         v_next = v_H + self._dt * a
         p_next = p_H + self._dt * v_next

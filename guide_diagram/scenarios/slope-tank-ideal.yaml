@@ -19,4 +19,4 @@ slope_source: camera
 human:
   enabled: true
   events:
-  - {kind: hold_back, start: 6.0, duration: 4.0, factor: 0.0}
+  - {kind: pull_back, start: 5.5, duration: 3.0, factor: 0.5}
