@@ -17,7 +17,6 @@ is anchored and costs nothing there. Use ``robot.hide_robot_from_perception`` on
 robot's model instance unless the camera must see the robot itself.
 """
 
-
 import math
 from dataclasses import dataclass
 

@@ -23,16 +23,26 @@ The pure function :func:`estimate_slope` does the work; :class:`SlopeEstimator` 
 10 Hz LeafSystem around it.
 """
 
-
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
 from pydrake.perception import PointCloud
-from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import (
+    Context,
+    DiagramBuilder,
+    DiscreteValues,
+    LeafSystem,
+    OutputPort,
+)
+
+from guide_diagram.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
 
 
 @dataclass
@@ -265,3 +275,32 @@ def slope_error_summary(
         "max": float(err.max()),
         "count": int(err.size),
     }
+
+
+def add_slope_estimator(
+    builder: DiagramBuilder,
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    camera_frame: Frame,
+    robot_pose: OutputPort | None = None,
+    camera_params: CameraParams | None = None,
+    params: SlopeParams | None = None,
+    name: str = "slope_estimator",
+) -> tuple["SlopeEstimator", DepthCameraPorts]:
+    """Adds the depth camera on ``camera_frame`` and a :class:`SlopeEstimator` fed by it.
+
+    The estimator runs at ``camera_params.period`` and reads the camera's point cloud and
+    pose directly (no ZeroOrderHold). ``robot_pose`` (x, y, yaw), when given, is
+    connected to the estimator's ``robot_pose`` input; otherwise that input is left for
+    the caller. Hide the robot's own geometry from the camera first
+    (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
+    otherwise. Returns (estimator, camera ports).
+    """
+    camera_params = (camera_params or CameraParams()).validate()
+    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
+    estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
+    builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
+    builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
+    if robot_pose is not None:
+        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
+    return estimator, camera

@@ -44,7 +44,6 @@ n_H = R_z(-heading) n_W, and
 positive uphill in the heading direction.
 """
 
-
 import math
 from dataclasses import dataclass
 

@@ -8,7 +8,7 @@ from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from guide_diagram.camera import CameraParams, add_depth_camera, look_rotation
 from guide_diagram.slope import SlopeEstimator, estimate_slope
@@ -178,17 +178,14 @@ STANDING_POSES = [
 def test_standing_robot_reads_true_slope():
     """The guide dog's own front camera, the robot posed standing parallel to the ground."""
     from guide_diagram import robot
-    from guide_diagram.camera import add_depth_camera_on_frame
+    from guide_diagram.slope import add_slope_estimator
     from guide_diagram.terrain import normal_at
 
     builder = DiagramBuilder()
     plant, scene_graph, model = robot.add_plant(builder, 1e-3, PLAYGROUND)
     robot.hide_robot_from_perception(plant, scene_graph, model)
     frame = plant.GetFrameByName(robot.CAMERA_FRAME, model)
-    cam = add_depth_camera_on_frame(builder, plant, scene_graph, frame)
-    estimator = builder.AddNamedSystem("slope", SlopeEstimator())
-    builder.Connect(cam.point_cloud, estimator.GetInputPort("point_cloud"))
-    builder.Connect(cam.camera_pose, estimator.GetInputPort("camera_pose"))
+    estimator, _ = add_slope_estimator(builder, plant, scene_graph, frame)
     builder.ExportInput(estimator.GetInputPort("robot_pose"), "robot_pose")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
@@ -220,3 +217,64 @@ def test_camera_params_load_from_yaml():
     params = yaml_load_typed(schema=CameraParams, data="width: 320\nheight: 240\n")
     assert (params.width, params.height, params.period) == (320, 240, 0.1)
     assert params.camera_info().focal_y() == pytest.approx(120.0 / math.tan(0.5 * params.fov_y))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start_x, expected_sign", [(0.0, 1.0), (29.0, -1.0)])
+def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
+    """walk-uphill / walk-downhill at 0.5 m/s with the trot controller and the camera.
+
+    Median |phi_hat - phi_true| under 0.015 rad on the slope, away from 1 s around
+    transitions (issue 4); the base pose fed to the estimator is the plant's (ideal
+    state estimate).
+    """
+    walking = pytest.importorskip("guide_diagram.walking")
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from guide_diagram import robot
+    from guide_diagram.camera import add_depth_camera_on_frame
+    from guide_diagram.slope import slope_error_summary
+
+    builder = DiagramBuilder()
+    w = walking.add_walking_robot(builder, PLAYGROUND, None, 1e-3, (start_x, 0.0, 0.0))
+    robot.hide_robot_from_perception(w.plant, w.scene_graph, w.model)
+    command = builder.AddSystem(ConstantVectorSource([0.5, 0.0, 0.0]))
+    builder.Connect(command.get_output_port(), w.velocity_command)
+    frame = w.plant.GetFrameByName(robot.CAMERA_FRAME, w.model)
+    cam = add_depth_camera_on_frame(builder, w.plant, w.scene_graph, frame)
+    estimator = builder.AddSystem(SlopeEstimator())
+    builder.Connect(cam.point_cloud, estimator.GetInputPort("point_cloud"))
+    builder.Connect(cam.camera_pose, estimator.GetInputPort("camera_pose"))
+    pose = builder.AddSystem(_BasePose(w.plant))
+    builder.Connect(w.state, pose.get_input_port())
+    builder.Connect(pose.get_output_port(), estimator.GetInputPort("robot_pose"))
+    slope_log = LogVectorOutput(estimator.GetOutputPort("slope"), builder, 0.1)
+    pose_log = LogVectorOutput(pose.get_output_port(), builder, 0.1)
+    simulator = Simulator(builder.Build())
+    walking.add_fall_monitor(simulator, w, PLAYGROUND)
+    simulator.AdvanceTo(16.0)
+    assert simulator.get_context().get_time() == pytest.approx(16.0)  # no fall
+    context = simulator.get_context()
+    t = slope_log.FindLog(context).sample_times()[1:]  # t = 0: the initial state
+    phi_hat = slope_log.FindLog(context).data()[0, 1:]
+    p = pose_log.FindLog(context).data()[:, 1:]
+    phi_true = slope_ahead(PLAYGROUND, p[0], p[1], p[2])
+    summary = slope_error_summary(t, phi_hat, phi_true)
+    assert summary["count"] >= 30
+    assert summary["median"] < 0.015
+    assert np.all(expected_sign * phi_hat >= 0.0)
+
+
+class _BasePose(LeafSystem):
+    """(x, y, yaw) of the base from the plant state (the ideal state estimate)."""
+
+    def __init__(self, plant):
+        super().__init__()
+        self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        self.DeclareVectorOutputPort("robot_pose", 3, self._calc)
+
+    def _calc(self, context, output):
+        q = self._state_port.Eval(context)
+        w, qx, qy, qz = q[:4]
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        output.SetFromVector([q[4], q[5], yaw])
