@@ -5,8 +5,11 @@ the motion, eq. (1) at steady state gives (DESIGN.md, issue 2):
 
 - F >= d_N v_nom: the robot stops, with p_C (= p_B) a distance (F - d_N v_nom) / k_N behind
   p_R (the reference cannot move backwards and keeps its feedforward velocity v_nom);
-- F < d_N v_nom: it keeps moving at v_nom - F / d_N (the sampled loop adds an
-  O(k_N dt / 2 d_N) ~ 0.2 % term).
+- F < d_N v_nom: it keeps moving at v_nom - F / d_N. The sampled loop adds an
+  O(k_N dt / 2 d_N) ~ 0.2 % term: the admittance reads the reference the PathReference
+  computed one tick earlier from p_B, i.e. v dt behind, and p_C moves by v dt within the
+  step, so the spring sees on average -v dt / 2 and the balance
+  d (v - v_nom) - k v dt / 2 = -F gives v = (v_nom - F / d) / (1 + k dt / (2 d)).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from guide_diagram.diagram import build_guide_diagram, run, simulate
 from guide_diagram.ideal_base import IdealBase
 from guide_diagram.observer import DiscreteLowPass
 from guide_diagram.path import PathReference
+from guide_diagram.policies import scaling_factor
 from guide_diagram.tank import EnergyTank
 
 ALPHA = 0.99
@@ -196,6 +200,11 @@ def test_paper_summary_metrics_agree_with_the_closed_form(paper_run):
     assert sf["offset_relative_error"] < 0.01
 
 
+def sampled_speed(force, k, d, v_nom=0.5, dt=0.01):
+    """Steady speed of the 100 Hz loop (module docstring): the paper's form plus O(k dt/2d)."""
+    return (v_nom - force / d) / (1.0 + k * dt / (2.0 * d))
+
+
 def _closed_loop(force, start=4.0, duration=22.0, extra=""):
     logs, summary = run(stop_force(force, start, duration, extra))
     adm = summary["admittance"]
@@ -217,8 +226,8 @@ def test_smaller_force_keeps_moving_at_v_nom_minus_F_over_d(force):
     end = tail(logs)
     speed = np.mean(logs["v_B"][end, 0])
     assert speed == pytest.approx(expected, rel=0.01)
-    # The deviation is the sampled loop's O(k dt / 2 d) term, not a modelling error.
-    assert abs(speed / expected - 1.0) < k_N * LOG_DT / d_N
+    # The deviation is the sampled loop's O(k dt / 2 d) term (module docstring), nothing else.
+    assert speed == pytest.approx(sampled_speed(force, k_N, d_N), rel=1e-3)
     # Still on the path, with p_C on p_B (no spring force while moving at steady speed).
     assert np.ptp(logs["v_B"][end, 0]) < 1e-4
     np.testing.assert_allclose(logs["p_C"][end, 0] - logs["p_B"][end, 0], 0.0,
@@ -260,3 +269,36 @@ def test_stop_on_a_rotated_path():
     # The command and base twist are in F_B: along x_B only.
     np.testing.assert_allclose(logs["u"][:, 1:], 0.0, atol=1e-9)
     assert np.max(np.abs(logs["v_B"][end, 0])) < 0.002 * 0.5
+
+
+@pytest.mark.parametrize("force", [30.0, 10.0])
+def test_slope_policies_in_the_loop(force):
+    """U stiffness / D damping on a constant 0.15 rad slope: the same closed forms with
+    c_k k_N and c_d d_N; the scheduler feeds the admittance directly, the tank one tick later."""
+    phi = 0.15
+    extra = PINNED + (
+        "stiffness_policy: U\ndamping_policy: D\n"
+        f"slope_profile: [{{s: 0.0, phi: 0.0}}, {{s: 1.5, phi: 0.0}}, {{s: 2.0, phi: {phi}}}]\n"
+    )
+    logs, k_N, d_N = _closed_loop(force, start=7.0, duration=25.0, extra=extra)
+    c_k, c_d = scaling_factor("U", phi), scaling_factor("D", phi)
+    np.testing.assert_array_equal(logs["c_d"], scaling_factor("D", logs["phi_hat"]))
+    # The tank applies the request of the previous tick or holds the previous scale.
+    requested = scaling_factor("U", logs["phi_hat"])
+    applied = np.abs(logs["c_k"][1:] - requested[:-1]) < 1e-14
+    held = logs["c_k"][1:] == logs["c_k"][:-1]
+    assert np.all(applied | held)
+    assert logs["c_k"][-1] == c_k and logs["c_d"][-1] == c_d
+    assert np.all((logs["tank"] >= 0.1) & (logs["tank"] <= 3.0))
+    end = tail(logs)
+    k, d = c_k * k_N, c_d * d_N
+    if force >= d * 0.5:
+        offset = (force - d * 0.5) / k
+        assert np.mean(logs["p_R"][end, 0] - logs["p_C"][end, 0]) == pytest.approx(offset,
+                                                                                   rel=0.01)
+        assert np.max(np.abs(logs["v_B"][end, 0])) < 0.002 * 0.5
+    else:
+        speed = np.mean(logs["v_B"][end, 0])
+        # c_k / c_d ~ 4 here, so the sampling term k dt / 2 d is ~0.9 %: check the sampled form.
+        assert speed == pytest.approx(sampled_speed(force, k, d), rel=1e-3)
+        assert speed == pytest.approx(0.5 - force / d, rel=0.02)
