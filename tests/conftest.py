@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from guide_diagram.config import AdmittanceParams, PolicyParams, TankParams
+from guide_diagram.config import AdmittanceParams, TankParams
 
 MASS = 52.1
 INERTIA_ZZ = 6.26
@@ -21,10 +21,6 @@ def admittance_params() -> AdmittanceParams:
 
 
 @pytest.fixture
-def policy_params() -> PolicyParams:
-    return PolicyParams()
-
-
-@pytest.fixture
 def tank_params() -> TankParams:
+    """The paper's tank: e_min 0.1, e_max 3, e(0) 0.5 [J]."""
     return TankParams()
