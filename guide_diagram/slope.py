@@ -59,6 +59,10 @@ class SlopeParams:
             results are reproducible.
         min_points: fewest points after downsampling, and fewest plane inliers, for a
             valid estimate (with 160 x 120 images about 768 points remain).
+        max_tilt: planes tilted more than this from horizontal (rad) are not terrain
+            (a wall or the side of the embankment filling the view) and give no
+            estimate; 0.6 rad (34 deg) is far above any walkable slope. Not in the
+            paper, which has no walls in view; without it a wall would read phi ~ pi/2.
     """
 
     downsample: int = 25
@@ -68,6 +72,7 @@ class SlopeParams:
     iterations: int = 100
     seed: int = 0
     min_points: int = 30
+    max_tilt: float = 0.6
 
     def validate(self) -> "SlopeParams":
         """Raises ValueError naming the field and the rule; returns self."""
@@ -91,6 +96,8 @@ class SlopeParams:
             raise ValueError(f"inlier_threshold must be > 0, got {self.inlier_threshold}")
         if not (math.isfinite(self.deadband) and 0.0 <= self.deadband < math.pi / 2):
             raise ValueError(f"deadband must be in [0, pi/2), got {self.deadband}")
+        if not (math.isfinite(self.max_tilt) and 0.0 < self.max_tilt <= math.pi / 2):
+            raise ValueError(f"max_tilt must be in (0, pi/2], got {self.max_tilt}")
         return self
 
 
@@ -135,10 +142,11 @@ def estimate_slope(
 
     Returns:
         (phi, ok). phi positive uphill, 0 inside the deadband. ``ok`` is False (and phi
-        0.0) when fewer than ``min_points`` points remain after downsampling, or RANSAC
-        finds no plane with ``min_points`` inliers. Never raises on bad clouds.
+        0.0) when fewer than ``min_points`` points remain after downsampling, RANSAC
+        finds no plane with ``min_points`` inliers, or the plane is tilted more than
+        ``max_tilt``. Never raises on bad clouds (invalid ``params`` raise ValueError).
     """
-    params = params or SlopeParams()
+    params = (params or SlopeParams()).validate()
     try:
         P = np.asarray(points_C)
     except (TypeError, ValueError):
@@ -174,6 +182,8 @@ def estimate_slope(
     if len(inliers) < params.min_points or not math.isfinite(norm) or norm < 1e-9:
         return 0.0, False
     n_W = X_WC.rotation().matrix() @ (n_C / norm)
+    if abs(n_W[2]) < math.cos(params.max_tilt):
+        return 0.0, False
     return slope_from_normal(n_W, yaw, params.deadband), True
 
 

@@ -171,6 +171,7 @@ def test_slope_from_normal_makes_normal_upward():
         ("iterations", 0, "iterations must be >= 1"),
         ("seed", -1, "seed must be >= 0"),
         ("min_points", 2, "min_points must be >= ransac_n"),
+        ("max_tilt", 0.0, r"max_tilt must be in \(0, pi/2\]"),
     ],
 )
 def test_params_validation(field, value, rule):
@@ -274,3 +275,26 @@ def test_slope_error_summary_ignores_heading_wobble():
     summary = slope_error_summary(t, phi_hat, phi_true)
     assert summary["count"] == np.sum(t > 4.0 + 1e-9)
     assert summary["median"] == pytest.approx(0.004, abs=2e-5)
+
+
+def test_wall_in_view_gives_no_estimate():
+    # A vertical wall 1.5 m ahead filling the view: not terrain, so ok is False.
+    rng = np.random.default_rng(0)
+    n = 19200
+    p_W = np.column_stack([np.full(n, 2.0), rng.uniform(-2, 2, n), rng.uniform(0.0, 2.0, n)])
+    X_WC = camera_pose(0.0, math.radians(10.0), p=(0.5, 0.0, 0.55))
+    P_C = X_WC.inverse().multiply(p_W.T).T
+    assert estimate_slope(P_C, X_WC, 0.0) == (0.0, False)
+    # A 30 deg ramp (steep, but below max_tilt) still reads.
+    X_WC = camera_pose(0.0)
+    phi, ok = estimate_slope(plane_points_C(math.radians(30.0), 0.0, 0.0, X_WC), X_WC, 0.0)
+    assert ok and phi == pytest.approx(math.radians(30.0), abs=1e-6)
+    phi, ok = estimate_slope(
+        plane_points_C(0.3, 0.0, 0.0, X_WC), X_WC, 0.0, SlopeParams(max_tilt=0.2)
+    )
+    assert (phi, ok) == (0.0, False)
+
+
+def test_invalid_params_raise_in_the_pure_function():
+    with pytest.raises(ValueError, match="downsample must be >= 1"):
+        estimate_slope(np.zeros((100, 3)), RigidTransform(), 0.0, SlopeParams(downsample=0))
