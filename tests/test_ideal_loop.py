@@ -92,16 +92,18 @@ def test_loop_builds_without_algebraic_loops():
     built = build_guide_diagram(load_scenario("stop-force-ideal"))
     diagram = built.diagram  # Build() throws on an algebraic loop
     systems = diagram.GetSystems()
-    for kind in (PathReference, VariableAdmittance, EnergyTank, DiscreteLowPass, IdealBase):
+    for kind in (PathReference, VariableAdmittance, EnergyTank, IdealBase):
         assert sum(isinstance(s, kind) for s in systems) == 1, kind.__name__
-    # Every output of the closed loop evaluates in a default context.
+    assert any(isinstance(s, DiscreteLowPass) for s in systems)
+    assert diagram.num_input_ports() == 0  # closed: nothing left unconnected outside
+    # Every logged signal evaluates in a default context (the state at t = 0).
     context = diagram.CreateDefaultContext()
-    for key, logger in built.loggers.items():
-        port = logger.get_input_port()
-        assert port.size() >= 1, key
-    for i in range(diagram.num_output_ports()):
-        diagram.get_output_port(i).Eval(context)
-    assert diagram.num_input_ports() == 0
+    values = {key: logger.get_input_port().Eval(logger.GetMyContextFromRoot(context))
+              for key, logger in built.loggers.items()}
+    for key in ("p_B", "p_R", "p_C"):
+        np.testing.assert_array_equal(values[key], [0.0, 0.0, 0.0], err_msg=key)
+    np.testing.assert_array_equal(values["w_hat"], 0.0)
+    assert values["c_k"][0] == 1.0 and values["tank"][0] == 0.5
 
 
 # --------------------------------------------------------------------------- logs
