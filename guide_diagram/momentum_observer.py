@@ -9,7 +9,7 @@ whole robot (linear momentum and angular momentum about the centre of mass, CoM)
         - \\int_0^t \\big( h(q, \\tau) + \\hat w_{com}(\\sigma) \\big) d\\sigma \\Big),
 
     h = \\begin{bmatrix} m\\, g_W \\\\ 0 \\end{bmatrix}
-        + \\sum_{i \\in \\text{stance}}
+        + \\sum_{i \\in \\text{contact}}
           \\begin{bmatrix} f_i \\\\ (p_{WF_i} - p_{WG}) \\times f_i \\end{bmatrix},
 
 with :math:`g_W = (0, 0, -9.81)` m/s² the gravity vector in F_W (the paper's ":math:`-mg`"
@@ -34,30 +34,44 @@ joints of stance leg i involve only that foot's force, through the 3×3 block
     J_i^T f_i = M_i \\dot v + C_i(q, v) v - \\tau_{g,i}(q) - \\tau_i .
 
 The commanded (already saturated) joint torques :math:`\\tau_i` are used as the applied ones.
-*Choice:* the inertial term :math:`M_i \\dot v` is dropped (it needs accelerations, which a
-real robot only has by differentiating noisy velocities, and the legs are light); the
-gravity term is always kept; the Coriolis/centripetal term :math:`C_i v` is optional
-(``include_leg_bias``, off by default; it costs one ``CalcBiasTerm`` per tick). The 3×3
-system is solved exactly when :math:`|\\det J_i| > 10^{-5}` m³ (a bent leg of 0.3 m segments
-has about 10^{-2}) and, near a singular (straight-knee) configuration, as damped least squares
-:math:`f_i = (J_i J_i^T + \\lambda^2 I)^{-1} J_i b` with :math:`\\lambda = 0.02` m, which keeps
-the force bounded (about :math:`|b| / 2\\lambda`).
+The 3×3 system is solved exactly when :math:`|\\det J_i| > 10^{-5}` m³ (a bent leg of 0.3 m
+segments has about 10^{-2}) and, near a singular (straight-knee) configuration, as damped least
+squares :math:`f_i = (J_i J_i^T + \\lambda^2 I)^{-1} J_i b` with :math:`\\lambda = 0.02` m,
+which keeps the force bounded (about :math:`|b| / 2\\lambda`).
+
+*Choice of the leg model* (``leg_dynamics``, ``contact_legs``). The paper's reading is
+quasi-static legs, :math:`J_i^T f_i = -\\tau_{g,i} - \\tau_i`, summed over the legs the gait
+schedule puts in stance (``"gravity"``, ``"stance"``). Measured on the trot at 0.5 m/s
+(no external force) that leaves a bias of -4.3 N in f_x and a 1.3 N (std) ripple at the step
+frequency, and a 20 N side pull reads 16.6 N: the swing feet touch down a few ms before
+the schedule says so, with an impact that the leg's inertia absorbs and the motors never
+see. The default therefore keeps the full leg rows (``"full"``): :math:`M_i \\dot v + C_i v`
+with :math:`\\dot v` the backward difference of the velocities between ticks (as in
+Fink et al. 2020, who use the full dynamics; on hardware that difference needs the filtered
+velocity of a state estimator), and sums over every leg (``"all"``): a leg in the air then
+reconstructs to :math:`f_i \\approx 0` by itself, so the schedule is not needed and early
+contacts and their impacts are counted. Measured: bias -0.4 N, ripple 0.02 N, a 20 N side
+pull reads 19.9 N, a 50 N pull from behind 50.3 N. The ``stance`` input is then unused
+(kept for the paper's mode and the port contract).
 
 The contact point of a foot is taken ``foot_contact_offset`` metres below the origin of the
 foot frame ``{leg}_FOOT`` along -z_W (0 when the frame is already at the sole; the sphere
 radius when it is at the centre of a spherical foot).
 
-Discretisation (period dt, 1 kHz by default). With the estimate of the momentum integral
-:math:`\\rho_k = \\mu(0) + \\sum_{j<k} dt\\,(h_j + \\hat w_j)` the update at :math:`t_k` is
+Discretisation (period dt, 1 kHz by default). At tick k the observer has the momentum
+:math:`\\mu_k` and :math:`h_k`, the modelled rate of change over the step that led to it
+(Drake's discrete plant with sampled output ports, its default, hands a consumer's update at
+:math:`t_k` the state after the step driven by the torques it reads at :math:`t_k`). With the
+integral estimate :math:`\\rho_k = \\mu_0 + \\sum_{j=1}^{k} dt\\, h_j +
+\\sum_{j=0}^{k-1} dt\\, \\hat w_j`:
 
 .. math::
 
-    \\hat w_k = K_o (\\mu_k - \\rho_k), \\qquad \\rho_{k+1} = \\rho_k + dt\\,(h_k + \\hat w_k),
+    \\rho_k = \\rho_{k-1}^+ + dt\\, h_k, \\qquad \\hat w_k = K_o (\\mu_k - \\rho_k), \\qquad
+    \\rho_k^+ = \\rho_k + dt\\, \\hat w_k,
 
-with :math:`\\rho_0 = \\mu(0)` set at the first tick. The forward-Euler integral of
-h over :math:`[t_k, t_{k+1})` matches a discrete plant stepped with the torques of
-:math:`t_k`. For a true wrench :math:`w` this gives the linear recursion
-:math:`\\hat w_{k+1} = (I - dt K_o) \\hat w_k + dt K_o w_k` (see
+with :math:`\\hat w_0 = 0` at the first tick. For a true wrench :math:`w` this gives the
+linear recursion :math:`\\hat w_{k+1} = (I - dt K_o) \\hat w_k + dt K_o w_k` (see
 :func:`observer_linear_model`), i.e. :math:`\\hat w_k = w (1 - (1 - dt K_o)^k)` for a
 step, which is :math:`w (1 - e^{-K_o t})` up to :math:`O(dt)`. For :math:`K_o = 5`: -3 dB at
 5/(2π) ≈ 0.80 Hz, 98 % settling ln(50)/5 = 0.7824 s (paper Sec. V).
@@ -77,6 +91,10 @@ body would mix f_z into f_x); it is the same heading frame as the slope estimato
 The observer reads only q, v (the plant state, which a real robot estimates), the commanded
 joint torques and the stance flags of the gait schedule; never contact results or the
 applied handle force.
+
+Cost: about 50 µs of Python per tick with four legs (``"full"`` adds CalcMassMatrix and
+CalcBiasTerm, about 15 µs); body, frame and index look-ups are done once in the
+constructor, and the plant context is the observer's own, reused every tick.
 """
 
 from __future__ import annotations
@@ -110,24 +128,29 @@ def observer_step(
     gain: float | np.ndarray,
     period: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One tick of the discrete observer.
+    """One tick k of the discrete observer.
 
     .. math::
 
-        \\hat w_k = K_o (\\mu_k - \\rho_k), \\qquad \\rho_{k+1} = \\rho_k + dt (h_k + \\hat w_k)
+        \\rho_k = \\rho_{k-1}^+ + dt\\, h_k, \\qquad \\hat w_k = K_o (\\mu_k - \\rho_k),
+        \\qquad \\rho_k^+ = \\rho_k + dt\\, \\hat w_k
+
+    where h_k is the modelled rate of change of mu over the step that led to mu_k.
 
     Args:
-        momentum_estimate: rho_k (6), the integral estimate of the momentum [N·s; N·m·s].
+        momentum_estimate: rho_{k-1}^+ (6), the integral estimate of the momentum carried
+            from the previous tick [N·s; N·m·s].
         momentum: mu_k (6), the measured centroidal momentum, same order.
-        h: h_k (6), the modelled rate of change of mu (gravity + ground reactions) [N; N·m].
+        h: h_k (6), gravity + ground reactions over the last step [N; N·m].
         gain: K_o, a scalar or the 6 diagonal entries [1/s].
         period: dt [s].
 
     Returns:
-        (w_k, rho_{k+1}), each of size 6.
+        (w_k, rho_k^+), each of size 6.
     """
-    w = gain * (momentum - momentum_estimate)
-    return w, momentum_estimate + period * (h + w)
+    rho = momentum_estimate + period * h
+    w = gain * (momentum - rho)
+    return w, rho + period * w
 
 
 def foot_force_from_torques(
@@ -295,11 +318,12 @@ class MomentumObserver(LeafSystem):
         @endsystem
 
     Discrete at ``period`` (1 kHz default, first tick at t = 0), state groups ``wrench_com``
-    (6), ``momentum_estimate`` rho (6), ``wrench`` (3) and an ``initialized`` flag (1); the
-    outputs are state. The first tick sets rho_0 = mu of the state it reads (not an
-    initialization event: a discrete MultibodyPlant with sampled output ports, Drake's
-    default, hands a consumer's update at t_k the state x_{k+1}, while an initialization
-    event sees x_0, which would leave a step of K_o dt m g in the estimate).
+    (6), ``momentum_estimate`` rho (6), ``wrench`` (3), an ``initialized`` flag (1) and the
+    previous velocity (nv, for the backward difference); the outputs are state. The first
+    tick sets rho_0 = mu of the state it reads (not an initialization event: a discrete
+    MultibodyPlant with sampled output ports, Drake's default, hands a consumer's update at
+    t_k the state x_{k+1}, while an initialization event sees x_0, which would leave a step
+    of K_o dt m g in the estimate).
     See the module docstring for the equations and choices.
 
     Args:
@@ -312,8 +336,12 @@ class MomentumObserver(LeafSystem):
             ``joint_names``, foot frames ``{leg}_FOOT``. Empty: a free body, h = m g only.
         foot_contact_offset: contact point below the foot frame origin along -z_W [m];
             default the guide dog's foot-sphere radius (``{leg}_FOOT`` is at its centre).
-        include_leg_bias: add the legs' Coriolis/centripetal torques to the force
-            reconstruction.
+        leg_dynamics: ``"gravity"`` (quasi-static legs: gravity only) or ``"full"`` (also
+            the legs' inertial and Coriolis torques M_i v̇ + C_i v, v̇ by the backward
+            difference of the velocities between ticks).
+        contact_legs: ``"stance"`` (the legs the ``stance`` flags name) or ``"all"`` (every
+            leg; with ``"full"`` dynamics a leg in the air reconstructs to f ≈ 0, so early
+            touch-downs and their impacts are caught).
         model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
             default the instance of ``base_body``.
     """
@@ -328,7 +356,8 @@ class MomentumObserver(LeafSystem):
         legs: Sequence[str] = LEGS,
         joint_names: Sequence[str] = LEG_JOINTS,
         foot_contact_offset: float = FOOT_RADIUS,
-        include_leg_bias: bool = False,
+        leg_dynamics: str = "full",
+        contact_legs: str = "all",
         model_instances: Sequence[ModelInstanceIndex] | None = None,
     ) -> None:
         super().__init__()
@@ -345,7 +374,12 @@ class MomentumObserver(LeafSystem):
         self._period = float(period)
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()
-        self._include_leg_bias = bool(include_leg_bias)
+        if leg_dynamics not in ("gravity", "full"):
+            raise ValueError(f"leg_dynamics must be 'gravity' or 'full' (got {leg_dynamics!r})")
+        if contact_legs not in ("stance", "all"):
+            raise ValueError(f"contact_legs must be 'stance' or 'all' (got {contact_legs!r})")
+        self._full_dynamics = leg_dynamics == "full"
+        self._all_legs = contact_legs == "all"
         self._base = plant.GetBodyByName(base_body)
         if model_instances is None:
             model_instances = [self._base.model_instance()]
@@ -378,6 +412,8 @@ class MomentumObserver(LeafSystem):
                 u_idx[i, j] = cols[0]
         self._v_idx = v_idx
         self._u_idx = u_idx
+        self._every_leg = np.arange(len(self._legs))
+        self._nq = plant.num_positions()
         # Column selection of each leg's Jacobian block: a slice when its speeds are adjacent.
         self._v_slice = [
             slice(r[0], r[0] + r.size) if np.all(np.diff(r) == 1) else r for r in v_idx
@@ -394,6 +430,7 @@ class MomentumObserver(LeafSystem):
         self._rho_index = self.DeclareDiscreteState(6)
         self._wrench_index = self.DeclareDiscreteState(3)
         self._init_index = self.DeclareDiscreteState(1)  # 0 until the first tick
+        self._v_prev_index = self.DeclareDiscreteState(plant.num_velocities())
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("wrench_com", self._w_index)
         self.DeclareStateOutputPort("wrench", self._wrench_index)
@@ -423,32 +460,39 @@ class MomentumObserver(LeafSystem):
         return self._stance_port
 
     # -- model terms (also usable without a system Context) ---------------------------
-    def calc_momentum_and_h(
-        self, x: np.ndarray, u: np.ndarray, stance: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x.
+    def calc_foot_forces(
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        legs: Sequence[int] | None = None,
+        vdot: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Reconstructed ground reaction forces f_i (n×3, F_W, N) and contact points p_WC_i
+        (n×3, m) of the legs ``legs`` (default all) at state x with actuator torques u
+        (``vdot``, the accelerations for the ``"full"`` leg dynamics, default 0).
 
-        ``u`` are the joint torques in actuator order, ``stance`` the flags. Uses (and
-        overwrites) the observer's own plant context.
+        Sets the observer's own plant context to x.
         """
         plant, ctx = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(ctx, x)
-        p_WG = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
-        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p_WG)
-        mu = np.empty(6)
-        mu[:3] = L.translational()
-        mu[3:] = L.rotational()
-        h = self._h_gravity.copy()
-        legs = np.flatnonzero(np.asarray(stance)[: len(self._legs)] > 0.5)
-        if legs.size == 0:
-            return mu, h, p_WG
+        legs = np.arange(len(self._legs)) if legs is None else np.asarray(legs, dtype=int)
+        forces, points = self._foot_forces(u, legs, vdot)
+        return np.array(forces).reshape(-1, 3), np.array(points).reshape(-1, 3)
+
+    def _foot_forces(
+        self, u: np.ndarray, legs: np.ndarray, vdot: np.ndarray | None
+    ) -> tuple[list, list]:
+        """Per-leg forces and contact points as lists of 3-lists (context already set)."""
+        plant, ctx = self._plant, self._plant_context
         tau_g = plant.CalcGravityGeneralizedForces(ctx)
         v_idx = self._v_idx[legs]
         b_all = -np.asarray(u)[self._u_idx[legs]] - tau_g[v_idx]
-        if self._include_leg_bias:
+        if self._full_dynamics:
             b_all += plant.CalcBiasTerm(ctx)[v_idx]
-        gx, gy, gz = p_WG.tolist()
-        fx = fy = fz = tx = ty = tz = 0.0
+            if vdot is not None:
+                rows = v_idx.ravel()
+                b_all += (plant.CalcMassMatrix(ctx)[rows] @ vdot).reshape(v_idx.shape)
+        forces, points = [], []
         for i, b in zip(legs.tolist(), b_all.tolist(), strict=True):
             foot = self._feet[i]
             X_WF = foot.CalcPoseInWorld(ctx)
@@ -461,8 +505,42 @@ class MomentumObserver(LeafSystem):
             if f is None:  # near-singular leg: damped least squares
                 f = foot_force_from_torques(J, -np.asarray(b), np.zeros(3)).tolist()
             cx, cy, cz = X_WF.translation().tolist()
-            rx, ry, rz = cx - gx, cy - gy, cz - self._offset - gz
-            f0, f1, f2 = f
+            forces.append(f)
+            points.append([cx, cy, cz - self._offset])
+        return forces, points
+
+    def calc_momentum_and_h(
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        stance: np.ndarray,
+        vdot: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x.
+
+        ``u`` are the joint torques in actuator order, ``stance`` the flags (ignored with
+        ``contact_legs="all"``), ``vdot`` the accelerations of the ``"full"`` leg dynamics
+        (default 0). Uses (and overwrites) the observer's own plant context.
+        """
+        plant, ctx = self._plant, self._plant_context
+        plant.SetPositionsAndVelocities(ctx, x)
+        p_WG = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p_WG)
+        mu = np.empty(6)
+        mu[:3] = L.translational()
+        mu[3:] = L.rotational()
+        h = self._h_gravity.copy()
+        if self._all_legs:
+            legs = self._every_leg
+        else:
+            legs = np.flatnonzero(np.asarray(stance)[: len(self._legs)] > 0.5)
+        if legs.size == 0:
+            return mu, h, p_WG
+        forces, points = self._foot_forces(u, legs, vdot)
+        gx, gy, gz = p_WG.tolist()
+        fx = fy = fz = tx = ty = tz = 0.0
+        for (f0, f1, f2), (cx, cy, cz) in zip(forces, points, strict=True):
+            rx, ry, rz = cx - gx, cy - gy, cz - gz
             fx += f0
             fy += f1
             fz += f2
@@ -483,12 +561,19 @@ class MomentumObserver(LeafSystem):
         x = self._state_port.Eval(context)
         u = self._torque_port.Eval(context)
         stance = self._stance_port.Eval(context)
-        mu, h, p_WG = self.calc_momentum_and_h(x, u, stance)
-        if context.get_discrete_state(self._init_index).get_value()[0] < 0.5:
-            rho = mu  # first tick: rho_0 = mu(0), so w_0 = 0
+        v = x[self._nq :]
+        first = context.get_discrete_state(self._init_index).get_value()[0] < 0.5
+        vdot = None
+        if self._full_dynamics and not first:
+            v_prev = context.get_discrete_state(self._v_prev_index).get_value()
+            vdot = (v - v_prev) / self._period
+        mu, h, p_WG = self.calc_momentum_and_h(x, u, stance, vdot)
+        if first:
+            rho = mu - self._period * h  # rho_0 = mu(0), so w_0 = 0
             discrete_state.set_value(self._init_index, np.ones(1))
         else:
             rho = context.get_discrete_state(self._rho_index).get_value()
+        discrete_state.set_value(self._v_prev_index, v)
         w, rho_next = observer_step(rho, mu, h, self._gain, self._period)
         discrete_state.set_value(self._w_index, w)
         discrete_state.set_value(self._rho_index, rho_next)

@@ -18,13 +18,14 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlan
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     JacobianWrtVariable,
+    PdControllerGains,
     RevoluteJoint,
     SpatialInertia,
     UnitInertia,
 )
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
 from guide_diagram.config import ObserverParams
 from guide_diagram.momentum_observer import (
@@ -120,13 +121,12 @@ def test_observer_step_matches_discrete_closed_form():
     """Exact momentum with a constant external wrench w: w_k = w (1 - (1 - K dt)^k)."""
     w_ext = np.array([10.0, -4.0, 2.0, 0.5, -1.0, 3.0])
     h = np.array([0.0, 0.0, -400.0, 1.0, 0.0, 0.0])
-    mu0 = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
-    rho, mu = mu0.copy(), mu0.copy()
-    for k in range(1500):
+    mu = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    rho = mu.copy()  # rho_0^+ = mu_0 (w_0 = 0)
+    for k in range(1, 1500):
+        mu = mu + DT * (h + w_ext)  # the step from t_{k-1} to t_k
         w, rho = observer_step(rho, mu, h, GAIN, DT)
-        expected = w_ext * (1.0 - (1.0 - GAIN * DT) ** k)
-        np.testing.assert_allclose(w, expected, atol=1e-9)
-        mu = mu + DT * (h + w_ext)
+        np.testing.assert_allclose(w, w_ext * (1.0 - (1.0 - GAIN * DT) ** k), atol=1e-9)
 
 
 def test_foot_force_round_trip():
@@ -224,8 +224,9 @@ def test_structure():
     assert obs.GetOutputPort("wrench_com").size() == 6
     assert obs.GetOutputPort("wrench").size() == 3
     ctx = obs.CreateDefaultContext()
-    assert ctx.num_discrete_state_groups() == 4
-    assert [ctx.get_discrete_state(i).size() for i in range(4)] == [6, 6, 3, 1]
+    assert ctx.num_discrete_state_groups() == 5
+    sizes = [ctx.get_discrete_state(i).size() for i in range(5)]
+    assert sizes == [6, 6, 3, 1, plant.num_velocities()]
     assert ctx.num_continuous_states() == 0
     assert not obs.HasAnyDirectFeedthrough()
     assert obs.mass == pytest.approx(30.0 + 4 * 3.0)
@@ -239,7 +240,13 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
     tau = C v - tau_g - J^T f. The contact point sits ``offset`` below the foot frame.
     """
     plant = build_plant()
-    obs = MomentumObserver(plant, PARAMS, foot_contact_offset=offset, include_leg_bias=bias)
+    obs = MomentumObserver(
+        plant,
+        PARAMS,
+        foot_contact_offset=offset,
+        leg_dynamics="full" if bias else "gravity",
+        contact_legs="stance",
+    )
     rng = np.random.default_rng(3)
     x = nominal_state(plant, rng)
     if not bias:
@@ -280,6 +287,15 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
     np.testing.assert_allclose(h2, h, atol=1e-8)
     _, h4, _ = obs.calc_momentum_and_h(x, u2, np.ones(4))
     assert np.abs(h4 - h).max() > 10.0
+    # contact_legs="all" with the full leg dynamics: the swing leg, whose torques only
+    # balance its gravity and bias at v̇ = 0, reconstructs to zero force without the flags.
+    if bias:
+        obs_all = MomentumObserver(plant, PARAMS, foot_contact_offset=offset)
+        _, h_all, _ = obs_all.calc_momentum_and_h(x, u, np.zeros(4))
+        np.testing.assert_allclose(h_all, h, atol=1e-8)
+        forces, _ = obs_all.calc_foot_forces(x, u)
+        np.testing.assert_allclose(forces[1], 0.0, atol=1e-9)
+        np.testing.assert_allclose(forces[[0, 2, 3]], np.array(f_W), atol=1e-8)
 
 
 class JointPd(LeafSystem):
@@ -304,16 +320,17 @@ class JointPd(LeafSystem):
         output.SetFromVector(u)
 
 
-def _simulate_free_body(F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None):
+def _simulate_free_body(F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None, **options):
     """The test quadruped in free fall (no ground) with a wrench applied at the base CoM.
 
     The legs are held by a joint PD (plus the constant torques ``u``): internal forces.
+    ``options`` go to the observer (``leg_dynamics``, ``contact_legs``).
     """
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(DT))
     add_test_quadruped(plant)
     plant.Finalize()
-    obs = builder.AddSystem(MomentumObserver(plant, PARAMS, foot_contact_offset=0.0))
+    obs = builder.AddSystem(MomentumObserver(plant, PARAMS, foot_contact_offset=0.0, **options))
     base = plant.GetBodyByName("base")
     force = ExternallyAppliedSpatialForce()
     force.body_index = base.index()
@@ -394,8 +411,110 @@ def test_free_floating_body_first_order_response():
         )
 
 
-def test_internal_joint_torques_do_not_bias_estimate():
-    """Joint torques with no stance leg are internal: the estimate stays at zero."""
-    rec = _simulate_free_body(np.zeros(3), np.zeros(3), 1.0, u=np.linspace(-3.0, 3.0, 12))
-    np.testing.assert_allclose(rec["w_com"], 0.0, atol=0.02)
-    np.testing.assert_allclose(rec["wrench"], 0.0, atol=0.02)
+@pytest.mark.parametrize(
+    "options, tol",
+    [
+        # Paper mode with no leg in stance: the joint torques are ignored, exactly.
+        ({"leg_dynamics": "gravity", "contact_legs": "stance"}, 0.02),
+        # Default: every leg counted, the legs in the air reconstruct to about zero (the
+        # backward-difference acceleration leaves a transient of about 0.1 N).
+        ({}, 0.3),
+    ],
+)
+def test_internal_joint_torques_do_not_bias_estimate(options, tol):
+    """Joint torques on legs in the air are internal: the estimate stays at zero."""
+    u = np.linspace(-3.0, 3.0, 12)
+    rec = _simulate_free_body(np.zeros(3), np.zeros(3), 1.0, u=u, **options)
+    np.testing.assert_allclose(rec["w_com"], 0.0, atol=tol)
+    np.testing.assert_allclose(rec["wrench"], 0.0, atol=tol)
+
+
+# ---------------------------------------------------------------------------------------
+# The guide dog (models/guide_dog.sdf), standing under Drake's C++ joint PD.
+# ---------------------------------------------------------------------------------------
+
+
+def _guide_dog_pull(force_W, duration, *, walking=False, low_pass=False, **options):
+    """The guide dog with a constant force at the handle grip; returns the logs (100 Hz).
+
+    Standing: joint PD inside the plant (SAP), the observer reads the plant's net actuation.
+    Walking: the trot controller at 0.5 m/s (``guide_diagram.walking``).
+    """
+    from guide_diagram import robot
+    from guide_diagram.observer import DiscreteLowPass
+
+    builder = DiagramBuilder()
+    if walking:
+        from guide_diagram.walking import add_walking_robot
+
+        walker = add_walking_robot(builder)
+        plant, model = walker.plant, walker.model
+        command = builder.AddSystem(ConstantVectorSource(np.array([0.5, 0.0, 0.0])))
+        builder.Connect(command.get_output_port(), walker.velocity_command)
+        torques, stance = walker.joint_torques, walker.stance
+    else:
+        plant, _, model = robot.add_plant(builder, finalize=False)
+        for name in robot.JOINT_NAMES:
+            plant.GetJointActuatorByName(name, model).set_controller_gains(
+                PdControllerGains(p=400.0, d=10.0)
+            )
+        plant.Finalize()
+        x_d = np.concatenate([robot.NOMINAL_JOINT_POSITIONS, np.zeros(12)])
+        source = builder.AddSystem(ConstantVectorSource(x_d))
+        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(model))
+        torques = plant.get_net_actuation_output_port(model)
+        stance = builder.AddSystem(ConstantVectorSource(np.ones(4))).get_output_port()
+    grip = plant.GetFrameByName(robot.HANDLE_GRIP_FRAME)
+    pull = ExternallyAppliedSpatialForce()
+    pull.body_index = grip.body().index()
+    pull.p_BoBq_B = grip.GetFixedPoseInBodyFrame().translation()
+    pull.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(force_W, float))
+    src = builder.AddSystem(ConstantValueSource(AbstractValue.Make([pull])))
+    builder.Connect(src.get_output_port(), plant.get_applied_spatial_force_input_port())
+    obs = builder.AddSystem(MomentumObserver(plant, ObserverParams(), **options))
+    builder.Connect(plant.get_state_output_port(), obs.GetInputPort("state"))
+    builder.Connect(torques, obs.GetInputPort("joint_torques"))
+    builder.Connect(stance, obs.GetInputPort("stance"))
+    logs = {"raw": LogVectorOutput(obs.GetOutputPort("wrench"), builder, 0.01)}
+    if low_pass:
+        lp = builder.AddSystem(DiscreteLowPass(0.99, 0.01, 3))
+        builder.Connect(obs.GetOutputPort("wrench"), lp.GetInputPort("raw"))
+        logs["filtered"] = LogVectorOutput(lp.GetOutputPort("filtered"), builder, 0.01)
+    logs["x"] = LogVectorOutput(plant.get_state_output_port(), builder, 0.01)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    sim.AdvanceTo(duration)
+    out = {key: log.FindLog(sim.get_context()).data().T for key, log in logs.items()}
+    out["t"] = logs["raw"].FindLog(sim.get_context()).sample_times()
+    # Ground truth for the comparison only: the pull about O_B in the heading frame.
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetBodyByName("base")
+    truth = []
+    for x in out["x"]:
+        plant.SetPositionsAndVelocities(ctx, x)
+        X_WB = plant.EvalBodyPoseInWorld(ctx, base)
+        r = grip.CalcPoseInWorld(ctx).translation() - X_WB.translation()
+        f = np.asarray(force_W, float)
+        yaw = yaw_of_rotation(X_WB.rotation().matrix())
+        truth.append(planar_wrench_in_heading_frame(f, np.cross(r, f), yaw))
+    out["w_true"] = np.array(truth)
+    out["z"] = out["x"][:, 6]
+    return out
+
+
+@pytest.mark.parametrize("force_W", [(0.0, 0.0, 0.0), (-50.0, 0.0, 0.0), (0.0, 20.0, 0.0)])
+def test_standing_guide_dog_reads_handle_pull(force_W):
+    """Standing robot, constant pull at the grip from t = 0: the raw estimate converges."""
+    out = _guide_dog_pull(force_W, 2.5)
+    assert out["z"].min() > 0.45  # still standing
+    late = out["t"] >= 2.0
+    err = np.abs(out["raw"][late] - out["w_true"][late]).max(axis=0)
+    scale = max(np.abs(force_W).max(), 1.0)
+    assert err[0] < 0.01 * scale + 0.3 and err[1] < 0.01 * scale + 0.3, err
+    assert err[2] < 0.01 * scale + 0.3, err  # tau_z about O_B [N m]
+    # The first-order response of gain K_o: 1 - e^{-K_o t} of the way at t = 0.2 s.
+    k = np.searchsorted(out["t"], 0.2)
+    expected = (1.0 - np.exp(-GAIN * out["t"][k])) * out["w_true"][k]
+    np.testing.assert_allclose(out["raw"][k], expected, atol=0.03 * scale + 0.3)
