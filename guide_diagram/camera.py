@@ -11,10 +11,14 @@ directly, so one frame is rendered per estimator tick (``CameraParams.period``) 
 the state at that instant. A ZeroOrderHold in between would hand the estimator the
 previous frame (an all-zero image at t = 0), so there is none.
 
-Cost: SceneGraph updates the render engine's copy of the pose of every *dynamic*
-geometry with a perception role at each pose update (every plant step); the terrain
-is anchored and costs nothing there. Use ``robot.hide_robot_from_perception`` on the
-robot's model instance unless the camera must see the robot itself.
+Cost (measured with drake 1.51.1 on this 2-core machine): SceneGraph updates the render
+engine's copy of the pose of every *dynamic* geometry with a perception role at each
+pose update, i.e. every plant step. With the guide dog's geometry perceptible that added
+about 0.27 ms to each pose update (17 -> 282 us, pose update + contact query); with
+``robot.hide_robot_from_perception`` it adds about 1 us (the terrain is anchored). One
+estimator tick (160 x 120 depth render 0.8 ms, point cloud 0.1 ms, RANSAC fit 0.2 ms)
+takes about 1.2 ms, i.e. 12 us per 1 ms plant step at 10 Hz. The robot's own legs are
+not in the front camera's view when standing or trotting, so hiding it changes no image.
 """
 
 import math

@@ -213,6 +213,12 @@ class SlopeEstimator(LeafSystem):
     Every ``period`` seconds (from t = 0) :func:`estimate_slope` runs on the inputs.
     When it succeeds, ``slope`` takes the new phi and ``valid`` 1; otherwise ``slope``
     keeps its last good value (0 until the first success) and ``valid`` is 0.
+
+    Timing: Drake publishes before it applies the discrete updates of the same instant,
+    so a logger sampling ``slope`` at a tick time t records the estimate of the tick
+    before (at t = 0, the initial 0). Compare ``slope`` at t with the ground truth at
+    t - period when the heading changes quickly (while turning at 0.25 rad/s on the
+    8.5 deg slope the lag alone makes up to 0.004 rad).
     """
 
     def __init__(self, params: SlopeParams | None = None, period: float = 0.1) -> None:
