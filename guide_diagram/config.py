@@ -203,6 +203,10 @@ class PathConfig:
             points = [seg.start, seg.end] if isinstance(seg, Line) else [seg.center]
             for p in points:
                 _require(len(p) == 2, f"{prefix}.segments[{i}] points must be [x, y]")
+        try:  # the geometry rules (gaps, zero lengths, radii) live in guide_diagram.path
+            self.build()
+        except ValueError as e:
+            raise ValueError(f"{prefix}: {e}") from e
 
     def build(self):
         """The :class:`guide_diagram.path.Path` (validated there: gaps, lengths, radii)."""
@@ -309,6 +313,9 @@ class Scenario:
     ``locomotion``: ``trot`` (the walking MultibodyPlant quadruped) or ``ideal`` (the base
     integrates the velocity command exactly, the paper's assumption behind eq. (4), and the
     admittance sees the low-passed applied wrench).
+    ``walk_command``: when set to (v_x, v_y, w_z), the run is the walking robot alone with
+    that constant velocity command (no admittance; the issue-3 ``walk-*`` scenarios), with
+    an optional constant force ``walk_handle_force_W`` (F_W) at the grip.
     ``slope_source``: ``camera`` (RANSAC on the simulated depth camera, Sec. V) or
     ``profile`` (phi as a piecewise-linear function of the reference arc length, given by
     ``slope_profile``; a stand-in for quick studies of the policies).
@@ -334,6 +341,8 @@ class Scenario:
     slope: SlopeParams = field(default_factory=SlopeParams)
     scripted_wrench: list[ScriptedWrenchConfig] = field(default_factory=list)
     human: HumanParams = field(default_factory=lambda: HumanParams(enabled=False))
+    walk_command: list[float] = field(default_factory=list)
+    walk_handle_force_W: list[float] = field(default_factory=list)
 
     def validate(self) -> None:
         _require(
@@ -359,6 +368,11 @@ class Scenario:
         self.tank.validate()
         self.observer.validate()
         self.human.validate()
+        _require(len(self.walk_command) in (0, 3), "walk_command must be [] or [v_x, v_y, w_z]")
+        _require(len(self.walk_handle_force_W) in (0, 3),
+                 "walk_handle_force_W must be [] or [f_x, f_y, f_z]")
+        if self.walk_command:
+            _require(self.locomotion == "trot", "walk_command needs locomotion: trot")
         for name in ("terrain", "camera", "slope"):
             try:
                 getattr(self, name).validate()

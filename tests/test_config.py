@@ -199,6 +199,21 @@ def test_path_rules():
     )
 
 
+@pytest.mark.parametrize(
+    "segments, rule",
+    [
+        ([Line([0.0, 0.0], [5.0, 0.0]), Line([6.0, 0.0], [8.0, 0.0])], "gap"),
+        ([Line([1.0, 1.0], [1.0, 1.0])], "length"),
+        ([Arc([0.0, 0.0], -1.0, 0.0, 1.0)], "radius"),
+    ],
+)
+def test_path_geometry_is_validated_with_the_config(segments, rule):
+    with pytest.raises(ValueError, match=rf"^path: .*{rule}"):
+        PathConfig(segments=segments).validate()
+    with pytest.raises(ValueError, match="path: "):
+        Scenario(path=PathConfig(segments=segments)).validate()
+
+
 def test_scripted_wrench_rules():
     raises_naming("scripted_wrench.start", ScriptedWrenchConfig(start=-1.0).validate)
     raises_naming("scripted_wrench.end", ScriptedWrenchConfig(start=5.0, end=5.0).validate)
@@ -340,6 +355,8 @@ def test_text_override():
         ("stiffness_policy: Z\n", "stiffness_policy"),
         ("path: {speed: 0.0}\n", "path.speed"),
         ("admittance: {kp: [1.0, 2.0]}\n", "admittance.kp"),
+        ("path: {segments: [!Line {start: [0, 0], end: [1, 0]}, "
+         "!Line {start: [2, 0], end: [3, 0]}]}\n", "gap"),  # impossible geometry
         ("", ""),  # empty document
     ],
 )
