@@ -99,6 +99,7 @@ constructor, and the plant context is the observer's own, reused every tick.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -484,16 +485,17 @@ class MomentumObserver(LeafSystem):
     ) -> tuple[list, list]:
         """Per-leg forces and contact points as lists of 3-lists (context already set)."""
         plant, ctx = self._plant, self._plant_context
-        tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        v_idx = self._v_idx[legs]
-        b_all = -np.asarray(u)[self._u_idx[legs]] - tau_g[v_idx]
+        rows = self._v_idx[legs].ravel()  # velocity indices of the legs' joints
+        tau = -plant.CalcGravityGeneralizedForces(ctx)
         if self._full_dynamics:
-            b_all += plant.CalcBiasTerm(ctx)[v_idx]
-            if vdot is not None:
-                rows = v_idx.ravel()
-                b_all += (plant.CalcMassMatrix(ctx)[rows] @ vdot).reshape(v_idx.shape)
+            tau += plant.CalcBiasTerm(ctx)
+        b_flat = tau[rows] - np.asarray(u)[self._u_idx[legs].ravel()]
+        if self._full_dynamics and vdot is not None:
+            b_flat += plant.CalcMassMatrix(ctx)[rows] @ vdot
+        b_flat = b_flat.tolist()
         forces, points = [], []
-        for i, b in zip(legs.tolist(), b_all.tolist(), strict=True):
+        for n, i in enumerate(legs.tolist()):
+            b = b_flat[3 * n : 3 * n + 3]
             foot = self._feet[i]
             X_WF = foot.CalcPoseInWorld(ctx)
             # Contact point r = (0, 0, -offset) from the foot origin in F_W, in the foot frame.
@@ -551,10 +553,16 @@ class MomentumObserver(LeafSystem):
         return mu, h, p_WG
 
     def _planar_wrench(self, w: np.ndarray, p_WG: np.ndarray) -> np.ndarray:
+        """(f_x, f_y, tau_z) in the heading frame, torque about O_B (scalar arithmetic)."""
         X_WB = self._plant.EvalBodyPoseInWorld(self._plant_context, self._base)
-        torque_B = w[3:] + _cross(p_WG - X_WB.translation(), w[:3])
-        yaw = yaw_of_rotation(X_WB.rotation().matrix())
-        return planar_wrench_in_heading_frame(w[:3], torque_B, yaw)
+        R = X_WB.rotation().matrix()
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        bx, by, _ = X_WB.translation().tolist()
+        gx, gy, _ = p_WG.tolist()
+        fx, fy, _, _, _, tz = w.tolist()
+        tz += (gx - bx) * fy - (gy - by) * fx  # z of (p_WG - p_WB) × f
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([c * fx + s * fy, -s * fx + c * fy, tz])
 
     # -- events -----------------------------------------------------------------------
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
