@@ -416,16 +416,21 @@ def load_scenario(name_or_path: str | FilePath, overrides: str | None = None) ->
             )
     if not filename.exists():
         raise ValueError(f"scenario file {filename} does not exist")
+    source = f"scenario file {filename}"
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename))
-        if overrides:
-            scenario = yaml_load_typed(schema=Scenario, data=overrides, defaults=scenario)
     except (RuntimeError, ValueError, TypeError) as e:
-        raise ValueError(f"scenario file {filename}: {e}") from e
+        raise ValueError(f"{source}: {e}") from e
+    if overrides:
+        source += " with overrides"
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=overrides, defaults=scenario)
+        except (RuntimeError, ValueError, TypeError) as e:
+            raise ValueError(f"{source}: in the overrides: {e}") from e
     if scenario.name == "custom":
         scenario.name = filename.stem
     try:
         scenario.validate()
     except ValueError as e:
-        raise ValueError(f"scenario file {filename}: {e}") from e
+        raise ValueError(f"{source}: {e}") from e
     return scenario

@@ -368,11 +368,14 @@ def test_bad_yaml_names_the_file(tmp_path, text, what):
     assert what in str(info.value)
 
 
-def test_bad_override_fails():
-    with pytest.raises(ValueError, match="foo"):
+def test_bad_override_fails_naming_the_overrides():
+    with pytest.raises(ValueError, match=r"stop-force-ideal\.yaml with overrides: in the overrides"
+                       r".*foo"):
         load_scenario("stop-force-ideal", overrides="foo: 1\n")
-    with pytest.raises(ValueError, match="duration"):
+    with pytest.raises(ValueError, match=r"with overrides: duration"):
         load_scenario("stop-force-ideal", overrides="duration: -1.0\n")
+    with pytest.raises(ValueError, match="in the overrides"):
+        load_scenario("stop-force-ideal", overrides="duration: abc\n")
 
 
 def test_unknown_scenario_name():
