@@ -2,7 +2,10 @@
 
 ANYmal D carries Intel RealSense D435 depth cameras; the defaults follow its depth
 stream (vertical field of view about 58 deg) at a reduced 160 x 120 resolution, which
-is plenty for a plane fit after the paper's 25x downsampling (768 points).
+is plenty for a plane fit after the paper's 25x downsampling (768 points). The rendered
+depth is exact unless ``CameraParams.depth_noise`` > 0 (:class:`DepthNoise`, a stereo
+camera's error growing with the square of the depth; with 0.005 m at 1 m the standing
+estimate on the 8.5 deg ramp scatters by about 0.001 rad and flat still reads 0).
 
 The sensor renders on demand: nothing is rendered until a consumer evaluates the
 ``point_cloud`` (or ``depth_image``) port. The intended consumer is the
@@ -25,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     ClippingRange,
     DepthRange,
@@ -39,8 +43,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.perception import BaseField, DepthImageToPointCloud
-from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.sensors import CameraInfo, PixelType, RgbdSensor
+from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
 
 RENDERER_NAME = "vtk"
 # Pixels added to the principal point given to RenderEngineVtk, see
@@ -58,6 +62,12 @@ class CameraParams:
         period: sampling period of the consumer (s); 0.1 s = the paper's 10 Hz.
         near, far: clipping and valid depth range (m); depths outside are dropped
             (they become non-finite points).
+        depth_noise: standard deviation of the depth error at 1 m (m); the error grows
+            with the square of the depth, as for stereo depth cameras (a RealSense
+            D435 is specified below 2 % at 2 m, i.e. depth_noise about 0.005-0.01).
+            0 (default): exact rendered depth.
+        noise_seed: seed of the depth noise; the noise of a frame is a function of the
+            seed and the frame's time only, so runs are reproducible.
     """
 
     width: int = 160
@@ -66,6 +76,8 @@ class CameraParams:
     period: float = 0.1
     near: float = 0.1
     far: float = 10.0
+    depth_noise: float = 0.0
+    noise_seed: int = 0
 
     def validate(self) -> "CameraParams":
         """Raises ValueError naming the field and the rule; returns self."""
@@ -81,6 +93,12 @@ class CameraParams:
             raise ValueError(f"near must be > 0, got {self.near}")
         if not (math.isfinite(self.far) and self.far > self.near):
             raise ValueError(f"far must be > near, got far {self.far} near {self.near}")
+        if not (math.isfinite(self.depth_noise) and self.depth_noise >= 0.0):
+            raise ValueError(f"depth_noise must be >= 0, got {self.depth_noise}")
+        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, int):
+            raise ValueError(f"noise_seed must be an int, got {self.noise_seed!r}")
+        if self.noise_seed < 0:
+            raise ValueError(f"noise_seed must be >= 0, got {self.noise_seed}")
         return self
 
     def camera_info(self) -> CameraInfo:
@@ -119,7 +137,8 @@ class DepthCameraPorts:
 
     ``point_cloud``: PointCloud (xyz, camera frame C, Drake convention: +z along the
     optical axis, +x right, +y down; invalid pixels are non-finite points).
-    ``camera_pose``: RigidTransform X_WC. ``depth_image``: ImageDepth32F (m).
+    ``camera_pose``: RigidTransform X_WC. ``depth_image``: ImageDepth32F (m), with the
+    depth noise when there is some.
     """
 
     point_cloud: OutputPort
@@ -142,7 +161,8 @@ def add_depth_camera(
     Registers a headless RenderEngineVtk (default ``RenderEngineVtkParams()``) under
     :data:`RENDERER_NAME` the first time, then adds an ``RgbdSensor`` (only its depth
     image is ever evaluated, so only depth is rendered) and a ``DepthImageToPointCloud``
-    whose ``camera_pose`` input is left unconnected, so the cloud stays in C. ``X_PC``
+    whose ``camera_pose`` input is left unconnected, so the cloud stays in C (with
+    :class:`DepthNoise` in between when ``params.depth_noise`` > 0). ``X_PC``
     follows Drake's camera convention (+z optical axis, +x right, +y down). Call before
     ``builder.Build()``.
     """
@@ -164,11 +184,19 @@ def add_depth_camera(
         f"{name}_to_point_cloud",
         DepthImageToPointCloud(params.camera_info(), PixelType.kDepth32F, 1.0, BaseField.kXYZs),
     )
-    builder.Connect(sensor.depth_image_32F_output_port(), to_cloud.depth_image_input_port())
+    depth_image = sensor.depth_image_32F_output_port()
+    if params.depth_noise > 0.0:
+        noise = builder.AddNamedSystem(
+            f"{name}_depth_noise",
+            DepthNoise(params.width, params.height, params.depth_noise, params.noise_seed),
+        )
+        builder.Connect(depth_image, noise.GetInputPort("depth_image"))
+        depth_image = noise.GetOutputPort("noisy_depth_image")
+    builder.Connect(depth_image, to_cloud.depth_image_input_port())
     return DepthCameraPorts(
         point_cloud=to_cloud.point_cloud_output_port(),
         camera_pose=sensor.body_pose_in_world_output_port(),
-        depth_image=sensor.depth_image_32F_output_port(),
+        depth_image=depth_image,
         sensor=sensor,
         to_point_cloud=to_cloud,
     )
@@ -205,3 +233,51 @@ def look_rotation(yaw: float, pitch_down: float) -> RotationMatrix:
     x_C = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
     y_C = np.cross(z_C, x_C)
     return RotationMatrix(np.column_stack([x_C, y_C, z_C]))
+
+
+class DepthNoise(LeafSystem):
+    """Adds depth-proportional Gaussian noise to a depth image (a stereo camera's error).
+
+    @system
+    name: DepthNoise
+    input_ports:
+    - depth_image
+    output_ports:
+    - noisy_depth_image
+    @endsystem
+
+    .. math::
+
+        \\tilde z = z + \\sigma_1 z^2 \\, \\epsilon, \\qquad \\epsilon \\sim N(0, 1),
+
+    with sigma_1 the standard deviation at 1 m (m). Invalid pixels (0 or inf) stay
+    invalid; noisy depths are clipped at 0 from below. The noise is drawn from a
+    generator seeded with (seed, time in microseconds), so a frame's noise depends on
+    the seed and the time only: no state, reproducible, different from frame to frame.
+    The output is computed when evaluated, i.e. at the consumer's rate.
+    """
+
+    def __init__(self, width: int, height: int, sigma_1m: float, seed: int = 0) -> None:
+        super().__init__()
+        if not (math.isfinite(sigma_1m) and sigma_1m >= 0.0):
+            raise ValueError(f"depth_noise must be >= 0, got {sigma_1m}")
+        self._sigma = float(sigma_1m)
+        self._seed = int(seed)
+        self._depth_port = self.DeclareAbstractInputPort(
+            "depth_image", AbstractValue.Make(ImageDepth32F(width, height))
+        )
+        self._noisy_port = self.DeclareAbstractOutputPort(
+            "noisy_depth_image",
+            lambda: AbstractValue.Make(ImageDepth32F(width, height)),
+            self._calc,
+            prerequisites_of_calc={self._depth_port.ticket(), self.time_ticket()},
+        )
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        z = self._depth_port.Eval(context).data
+        rng = np.random.default_rng((self._seed, round(context.get_time() * 1e6)))
+        valid = np.isfinite(z) & (z > 0.0)
+        z_valid = np.where(valid, z, np.float32(0.0))
+        epsilon = rng.standard_normal(z.shape, np.float32)
+        noisy = z_valid + np.float32(self._sigma) * np.square(z_valid) * epsilon
+        output.get_mutable_value().mutable_data[:] = np.where(valid, np.maximum(noisy, 0.0), z)

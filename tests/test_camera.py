@@ -278,3 +278,58 @@ class _BasePose(LeafSystem):
         w, qx, qy, qz = q[:4]
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         output.SetFromVector([q[4], q[5], yaw])
+
+
+def test_depth_noise_statistics_and_reproducibility():
+    """sigma(z) = depth_noise z^2: looking straight down from 2 m, std = 4 depth_noise."""
+    params = CameraParams(depth_noise=0.002, noise_seed=3)
+    X_WC = RigidTransform(look_rotation(0.0, math.pi / 2), [0.0, 0.0, 2.0])
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
+    add_terrain(plant, TerrainParams(layout="flat"))
+    plant.Finalize()
+    cam = add_depth_camera(builder, scene_graph, scene_graph.world_frame_id(), X_WC, params)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    to_cloud_context = cam.to_point_cloud.GetMyContextFromRoot(context)
+
+    def depths():
+        return cam.point_cloud.Eval(to_cloud_context).xyzs()[2].astype(float)
+
+    z0 = depths()
+    assert np.std(z0) == pytest.approx(4 * 0.002, rel=0.05)  # 19200 samples
+    assert np.mean(z0) == pytest.approx(2.0, abs=3e-4)
+    context.SetTime(0.1)
+    z1 = depths()
+    assert not np.array_equal(z0, z1)  # a new frame, new noise
+    context.SetTime(0.0)
+    np.testing.assert_array_equal(depths(), z0)  # a function of (seed, time)
+    with pytest.raises(ValueError, match="depth_noise must be >= 0"):
+        CameraParams(depth_noise=-0.1).validate()
+
+
+def test_noisy_camera_still_reads_the_slope():
+    """With a realistic depth error (0.5 % at 1 m) the 8.5 deg ramp and flat still read."""
+    params = CameraParams(depth_noise=0.005)
+    poses = [(-5.0, 0.0, 0.0), (12.0, 0.0, 0.0), (15.0, -1.0, math.pi), (12.0, -1.0, math.pi / 2)]
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
+    add_terrain(plant, PLAYGROUND)
+    plant.Finalize()
+    cams = [
+        add_depth_camera(
+            builder,
+            scene_graph,
+            scene_graph.world_frame_id(),
+            _robot_camera_pose(PLAYGROUND, *pose),
+            params,
+            name=f"cam{i}",
+        )
+        for i, pose in enumerate(poses)
+    ]
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    for (x, y, yaw), cam in zip(poses, cams, strict=True):
+        P_C, X_WC = _cloud_and_pose(context, cam)
+        phi, ok = estimate_slope(P_C, X_WC, yaw)
+        assert ok and abs(phi - slope_ahead(PLAYGROUND, x, y, yaw)) < 0.01, (x, y, yaw, phi)
