@@ -195,6 +195,11 @@ def test_paper_stop_force_test(paper_run):
     np.testing.assert_array_equal(logs["c_d"], 1.0)
     assert np.all(np.diff(logs["tank"]) >= 0.0)
     assert logs["tank"][0] == 0.5 and np.max(logs["tank"]) <= 3.0
+    # Eq. (5) tick by tick: the tank stores dt d_N |dp_C - dp_R|^2 (read at the same tick),
+    # saturated at e_max.
+    ev = logs["dp_C"][:, :2] - logs["dp_R"][:, :2]
+    stored = np.minimum(logs["tank"][:-1] + LOG_DT * d_N * np.sum(ev[:-1] ** 2, axis=1), 3.0)
+    np.testing.assert_allclose(logs["tank"][1:], stored, rtol=0, atol=1e-12)
 
 
 def test_paper_summary_metrics_agree_with_the_closed_form(paper_run):
