@@ -12,8 +12,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from guide_diagram.config import load_scenario
     from guide_diagram.diagram import run
 
-    overrides = f"seed: {args.seed}" if args.seed is not None else None
-    scenario = load_scenario(args.scenario, overrides=overrides)
+    overrides = []
+    if args.seed is not None:
+        overrides.append(f"seed: {args.seed}")
+    if args.locomotion is not None:
+        overrides.append(f"locomotion: {args.locomotion}")
+    if args.set:
+        overrides.extend(args.set)
+    scenario = load_scenario(args.scenario, overrides="\n".join(overrides) or None)
     out = Path(args.out or Path("out") / scenario.name)
     _, summary = run(scenario, duration=args.duration, out_dir=out)
     print(json.dumps(summary, indent=2, sort_keys=True))
@@ -42,6 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     sim.add_argument("--duration", type=float, default=None, help="simulated seconds")
     sim.add_argument("--seed", type=int, default=None)
+    sim.add_argument("--locomotion", choices=("trot", "ideal"), default=None,
+                     help="override the scenario's locomotion")
+    sim.add_argument("--set", action="append", default=[], metavar="YAML",
+                     help="YAML override of scenario fields, e.g. --set 'tank: {enabled: false}'")
     sim.add_argument("--out", default=None, help="output directory (default out/NAME)")
     sim.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
     sim.add_argument("--record", default=None, help="write a self-contained HTML animation")

@@ -32,17 +32,20 @@ from pydrake.systems.primitives import (
 )
 
 from guide_diagram.admittance import VariableAdmittance
+from guide_diagram.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
 from guide_diagram.camera import add_depth_camera_on_frame
 from guide_diagram.config import AdmittanceParams, Scenario
 from guide_diagram.grip import PlanarGrip, grip_offset_B
 from guide_diagram.ground_truth import TrueSlope
+from guide_diagram.handle_force import HandleForce
 from guide_diagram.human import HumanModel
 from guide_diagram.ideal_base import IdealBase
 from guide_diagram.ideal_scene import add_kinematic_scene
+from guide_diagram.momentum_observer import MomentumObserver
 from guide_diagram.observer import DiscreteLowPass
 from guide_diagram.path import Path, PathReference
 from guide_diagram.policies import SlopeScheduler
-from guide_diagram.robot import CAMERA_FRAME
+from guide_diagram.robot import CAMERA_FRAME, hide_robot_from_perception
 from guide_diagram.scripted_wrench import ScriptedWrench
 from guide_diagram.slope import SlopeEstimator
 from guide_diagram.slope_profile import SlopeProfile
@@ -61,6 +64,7 @@ class GuideDiagram:
     admittance_params: AdmittanceParams
     path: Path
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    walking: object | None = None
 
 
 def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
@@ -90,14 +94,131 @@ def _add_loggers(builder: DiagramBuilder, ports: dict[str, OutputPort]) -> dict[
     return loggers
 
 
+@dataclass
+class _Body:
+    """What the robot branch (ideal or trot) gives the admittance loop and the loggers."""
+
+    robot_pose: OutputPort
+    base_velocity: OutputPort
+    wrench_estimate: OutputPort
+    wrench_true: OutputPort
+    camera: object | None = None
+    walking: object | None = None
+    logs: dict[str, OutputPort] = field(default_factory=dict)
+
+
+def _add_user_and_scripted_force(
+    builder: DiagramBuilder, scenario: Scenario, grip_state: OutputPort
+) -> tuple[OutputPort | None, OutputPort, dict[str, OutputPort]]:
+    """The simulated user (force at the grip, F_W) and the scripted wrench (F_B)."""
+    logs: dict[str, OutputPort] = {}
+    user_force = None
+    if scenario.human.enabled:
+        hand0 = _initial_grip_position(scenario.start_pose)
+        human = builder.AddNamedSystem("human", HumanModel(scenario.human, hand0))
+        builder.Connect(grip_state, human.GetInputPort("grip_state"))
+        user_force = human.GetOutputPort("force")
+        logs["p_H"] = human.GetOutputPort("human_state")
+        logs["f_grip"] = user_force
+    scripted = builder.AddNamedSystem("scripted_wrench", ScriptedWrench(scenario.scripted_wrench))
+    return user_force, scripted.GetOutputPort("wrench"), logs
+
+
+def _add_ideal_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
+    """IdealBase following u exactly; the admittance sees the low-passed applied wrench."""
+    base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
+    builder.Connect(command, base.GetInputPort("velocity_command"))
+    robot_pose = base.GetOutputPort("robot_pose")
+    grip = builder.AddNamedSystem("grip", PlanarGrip())
+    builder.Connect(robot_pose, grip.GetInputPort("robot_pose"))
+    builder.Connect(base.GetOutputPort("base_velocity"), grip.GetInputPort("base_velocity"))
+    user_force, scripted, logs = _add_user_and_scripted_force(
+        builder, scenario, grip.GetOutputPort("grip_state")
+    )
+    if user_force is None:
+        zero = builder.AddNamedSystem("no_grip_force", ConstantVectorSource(np.zeros(3)))
+        user_force = zero.get_output_port()
+    builder.Connect(user_force, grip.GetInputPort("grip_force"))
+    applied = builder.AddNamedSystem("applied_wrench", Adder(2, 3))
+    builder.Connect(scripted, applied.get_input_port(0))
+    builder.Connect(grip.GetOutputPort("wrench"), applied.get_input_port(1))
+    low_pass = builder.AddNamedSystem(
+        "wrench_low_pass",
+        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
+    )
+    builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
+    camera = None
+    if scenario.slope_source == "camera":
+        scene = add_kinematic_scene(builder, scenario.terrain)
+        builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
+        camera = add_depth_camera_on_frame(
+            builder, scene.plant, scene.scene_graph,
+            scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
+        )
+    return _Body(robot_pose, base.GetOutputPort("base_velocity"),
+                 low_pass.GetOutputPort("filtered"), applied.get_output_port(),
+                 camera=camera, logs=logs)
+
+
+def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
+    """The walking quadruped; the admittance sees the momentum observer's filtered wrench."""
+    from guide_diagram.walking import add_walking_robot
+
+    if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
+        raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
+                         "trot (the force is applied at the handle grip)")
+    terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
+    walking = add_walking_robot(builder, terrain_params, start_pose=scenario.start_pose)
+    plant, model = walking.plant, walking.model
+    builder.Connect(command, walking.velocity_command)
+    base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))
+    builder.Connect(walking.state, base_state.GetInputPort("state"))
+    robot_pose = base_state.GetOutputPort("robot_pose")
+    grip = builder.AddNamedSystem("grip", PlantGrip(plant, model))
+    builder.Connect(walking.state, grip.GetInputPort("state"))
+    user_force, scripted, logs = _add_user_and_scripted_force(
+        builder, scenario, grip.GetOutputPort("grip_state")
+    )
+    scripted_W = builder.AddNamedSystem("scripted_force_world", BodyForceToWorld())
+    builder.Connect(scripted, scripted_W.GetInputPort("wrench"))
+    builder.Connect(robot_pose, scripted_W.GetInputPort("robot_pose"))
+    total = builder.AddNamedSystem("grip_force", Adder(2 if user_force else 1, 3))
+    builder.Connect(scripted_W.GetOutputPort("force"), total.get_input_port(0))
+    if user_force is not None:
+        builder.Connect(user_force, total.get_input_port(1))
+    builder.Connect(total.get_output_port(), grip.GetInputPort("grip_force"))
+    handle = builder.AddNamedSystem("handle_force", HandleForce(plant, model))
+    builder.Connect(total.get_output_port(), handle.GetInputPort("force"))
+    builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
+
+    observer = builder.AddNamedSystem(
+        "momentum_observer", MomentumObserver(plant, scenario.observer)
+    )
+    builder.Connect(walking.state, observer.GetInputPort("state"))
+    builder.Connect(walking.joint_torques, observer.GetInputPort("joint_torques"))
+    builder.Connect(walking.stance, observer.GetInputPort("stance"))
+    low_pass = builder.AddNamedSystem(
+        "wrench_low_pass",
+        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
+    )
+    builder.Connect(observer.GetOutputPort("wrench"), low_pass.GetInputPort("raw"))
+    camera = None
+    if scenario.slope_source == "camera":
+        hide_robot_from_perception(plant, walking.scene_graph, model)
+        camera = add_depth_camera_on_frame(
+            builder, plant, walking.scene_graph,
+            plant.GetFrameByName(CAMERA_FRAME, model), scenario.camera,
+        )
+    logs["w_raw"] = observer.GetOutputPort("wrench")
+    logs["stance"] = walking.stance
+    return _Body(robot_pose, base_state.GetOutputPort("base_velocity"),
+                 low_pass.GetOutputPort("filtered"), grip.GetOutputPort("wrench"),
+                 camera=camera, walking=walking, logs=logs)
+
+
 def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     """Wire the closed loop of DESIGN.md for ``scenario`` (validated first)."""
     scenario.validate()
-    if scenario.locomotion != "ideal":
-        raise ValueError(
-            f"locomotion {scenario.locomotion!r} is not available yet in this build; "
-            "use locomotion: ideal"
-        )
     adm = resolve_admittance(scenario)
     period = scenario.control_period
     path = scenario.path.build()
@@ -112,52 +233,21 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     admittance = builder.AddNamedSystem(
         "admittance", VariableAdmittance(adm, period=period, initial_pose=scenario.start_pose)
     )
-    low_pass = builder.AddNamedSystem(
-        "wrench_low_pass",
-        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
-    )
-
-    # Base (ideal: exact tracking of u) and the external wrench.
-    base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
-    robot_pose = base.GetOutputPort("robot_pose")
-    builder.Connect(admittance.GetOutputPort("velocity_command"),
-                    base.GetInputPort("velocity_command"))
-    scripted = builder.AddNamedSystem(
-        "scripted_wrench", ScriptedWrench(scenario.scripted_wrench)
-    )
-    applied = builder.AddNamedSystem("applied_wrench", Adder(2, 3))
-    builder.Connect(scripted.GetOutputPort("wrench"), applied.get_input_port(0))
-    grip = builder.AddNamedSystem("grip", PlanarGrip())
-    builder.Connect(robot_pose, grip.GetInputPort("robot_pose"))
-    builder.Connect(base.GetOutputPort("base_velocity"), grip.GetInputPort("base_velocity"))
-    builder.Connect(grip.GetOutputPort("wrench"), applied.get_input_port(1))
-    extra_logs = {}
-    if scenario.human.enabled:
-        hand0 = _initial_grip_position(scenario.start_pose)
-        human = builder.AddNamedSystem("human", HumanModel(scenario.human, hand0))
-        builder.Connect(grip.GetOutputPort("grip_state"), human.GetInputPort("grip_state"))
-        builder.Connect(human.GetOutputPort("force"), grip.GetInputPort("grip_force"))
-        extra_logs["p_H"] = human.GetOutputPort("human_state")
-        extra_logs["f_grip"] = human.GetOutputPort("force")
+    command = admittance.GetOutputPort("velocity_command")
+    if scenario.locomotion == "ideal":
+        body = _add_ideal_body(builder, scenario, command)
     else:
-        no_force = builder.AddNamedSystem("no_grip_force", ConstantVectorSource(np.zeros(3)))
-        builder.Connect(no_force.get_output_port(), grip.GetInputPort("grip_force"))
-    wrench = applied
-    builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
+        body = _add_trot_body(builder, scenario, command)
+    robot_pose = body.robot_pose
+    extra_logs = dict(body.logs)
 
     # Slope: RANSAC on the depth camera (Sec. V), or a profile phi(s) from the scenario.
-    if scenario.slope_source == "camera":
-        scene = add_kinematic_scene(builder, scenario.terrain)
-        builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
-        camera = add_depth_camera_on_frame(
-            builder, scene.plant, scene.scene_graph,
-            scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
-        )
+    if body.camera is not None:
         estimator = builder.AddNamedSystem(
             "slope_estimator", SlopeEstimator(scenario.slope, period=scenario.camera.period)
         )
-        builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
-        builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
+        builder.Connect(body.camera.point_cloud, estimator.GetInputPort("point_cloud"))
+        builder.Connect(body.camera.camera_pose, estimator.GetInputPort("camera_pose"))
         builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
         slope = estimator.GetOutputPort("slope")
         truth = builder.AddNamedSystem("true_slope", TrueSlope(scenario.terrain))
@@ -178,7 +268,7 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     builder.Connect(robot_pose, admittance.GetInputPort("robot_pose"))
     for name in ("reference_pose", "reference_velocity", "reference_acceleration"):
         builder.Connect(reference.GetOutputPort(name), admittance.GetInputPort(name))
-    builder.Connect(low_pass.GetOutputPort("filtered"), admittance.GetInputPort("wrench"))
+    builder.Connect(body.wrench_estimate, admittance.GetInputPort("wrench"))
     builder.Connect(tank.GetOutputPort("stiffness_scale"),
                     admittance.GetInputPort("stiffness_scale"))
     builder.Connect(scheduler.GetOutputPort("damping_scale"),
@@ -190,7 +280,6 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     builder.Connect(admittance.GetOutputPort("velocity_error"),
                     tank.GetInputPort("velocity_error"))
 
-    fell = builder.AddNamedSystem("fell_flag", ConstantVectorSource([0.0]))
     loggers = _add_loggers(builder, {
         "p_B": robot_pose,
         "p_R": reference.GetOutputPort("reference_pose"),
@@ -198,22 +287,21 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
         "s": reference.GetOutputPort("arc_length"),
         "p_C": admittance.GetOutputPort("compliant_pose"),
         "dp_C": admittance.GetOutputPort("compliant_velocity"),
-        "v_B": base.GetOutputPort("base_velocity"),
-        "u": admittance.GetOutputPort("velocity_command"),
-        "w_hat": low_pass.GetOutputPort("filtered"),
-        "w_true": wrench.get_output_port(),
+        "v_B": body.base_velocity,
+        "u": command,
+        "w_hat": body.wrench_estimate,
+        "w_true": body.wrench_true,
         "phi_hat": slope,
         "phi_true": slope_true,
         "c_k": tank.GetOutputPort("stiffness_scale"),
         "c_d": scheduler.GetOutputPort("damping_scale"),
         "tank": tank.GetOutputPort("energy"),
         "storage": admittance.GetOutputPort("storage"),
-        "fell_flag": fell.get_output_port(),
         **extra_logs,
     })
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")
-    return GuideDiagram(diagram, scenario, adm, path, loggers)
+    return GuideDiagram(diagram, scenario, adm, path, loggers, walking=body.walking)
 
 
 def _collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
@@ -226,7 +314,6 @@ def _collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
             t = log.sample_times().copy()
         logs[key] = data[:, 0] if data.shape[1] == 1 else data
     logs["t"] = t
-    logs["fell"] = np.array(bool(np.any(logs.pop("fell_flag") > 0.5)))
     return logs
 
 
@@ -245,17 +332,57 @@ def run(
     duration = scenario.duration if duration is None else float(duration)
     if not duration > 0:
         raise ValueError(f"duration must be > 0 (got {duration})")
+    if scenario.walk_command:
+        return _run_walk(scenario, duration, out_dir)
     built = build_guide_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
+    if built.walking is not None:
+        from guide_diagram.walking import add_fall_monitor
+
+        terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
+        add_fall_monitor(simulator, built.walking, terrain_params)
     simulator.Initialize()
     start = time.perf_counter()
-    simulator.AdvanceTo(duration)
+    status = simulator.AdvanceTo(duration)
     wall_time_s = time.perf_counter() - start
     logs = _collect_logs(built, simulator.get_context())
+    logs["fell"] = np.array(
+        status.reason() == status.ReturnReason.kReachedTerminationCondition
+    )
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
     if out_dir is not None:
         write_outputs(built, logs, summary, FilePath(out_dir))
+    return logs, summary
+
+
+def _run_walk(
+    scenario: Scenario, duration: float, out_dir: str | FilePath | None
+) -> tuple[dict[str, np.ndarray], dict]:
+    """The walking robot alone under a constant command (the ``walk-*`` scenarios)."""
+    from guide_diagram import plots
+    from guide_diagram.walking import simulate_walk
+
+    scenario.validate()
+    terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
+    logs, summary = simulate_walk(
+        command=scenario.walk_command,
+        terrain=terrain_params,
+        duration=duration,
+        start_pose=scenario.start_pose,
+        handle_force_W=scenario.walk_handle_force_W or None,
+    )
+    logs["fell"] = np.array(bool(logs["fell"]))
+    summary = {"scenario": scenario.name, "locomotion": "trot",
+               "requested_duration": duration, **summary}
+    if out_dir is not None:
+        out = FilePath(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out / "log.npz", **{
+            k: v for k, v in logs.items() if isinstance(v, np.ndarray)
+        })
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+        plots.plot_walk(logs, out / "walk.png")
     return logs, summary
 
 

@@ -63,6 +63,26 @@ def plot_slope_tank(logs: dict[str, np.ndarray], out: FilePath) -> None:
     plt.close(fig)
 
 
+def plot_walk(logs: dict[str, np.ndarray], out: FilePath) -> None:
+    """A walk: top view of the base and its forward, lateral and yaw speeds."""
+    t = logs["t"]
+    fig, axes = plt.subplots(2, 1, figsize=(7, 7))
+    axes[0].plot(logs["p_B"][:, 0], logs["p_B"][:, 1])
+    axes[0].set_aspect("equal", adjustable="datalim")
+    axes[0].set_xlabel("x [m]")
+    axes[0].set_ylabel("y [m]")
+    for i, label in enumerate(("$v_x$ [m/s]", "$v_y$ [m/s]", r"$\omega_z$ [rad/s]")):
+        axes[1].plot(t, logs["v_B"][:, i], label=label)
+        axes[1].plot(t, logs["u"][:, i], "--", color="gray", linewidth=0.8)
+    axes[1].set_xlabel("time [s]")
+    axes[1].legend(loc="best")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
 def plot_top_view(built: GuideDiagram, logs: dict[str, np.ndarray], out: FilePath) -> None:
     """Path, reference p_R, compliant pose p_C and base p_B seen from above."""
     path = built.path

@@ -1,0 +1,19 @@
+# Table I, test 1 (A0B0C0): path A0 = downhill, stiffness B0 = policy D, damping C0 = policy D.
+# Written by experiments/make_study_scenarios.py from guide_diagram/study_scenarios.py.
+name: study-test-1
+locomotion: trot
+duration: 90.0
+start_pose: [30, 0, 0]
+terrain: {layout: playground}
+path:
+  speed: 0.5
+  segments:
+  - !Line {start: [30, 0], end: [52, 0]}
+  - !Line {start: [52, 0], end: [54, 0]}
+stiffness_policy: D
+damping_policy: D
+slope_source: camera
+human:
+  enabled: true
+  events:
+  - {kind: stop, start: 20.0, duration: 3.0}

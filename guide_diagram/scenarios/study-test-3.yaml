@@ -1,0 +1,19 @@
+# Table I, test 3 (A0B2C2): path A0 = downhill, stiffness B2 = policy U, damping C2 = policy U.
+# Written by experiments/make_study_scenarios.py from guide_diagram/study_scenarios.py.
+name: study-test-3
+locomotion: trot
+duration: 90.0
+start_pose: [30, 0, 0]
+terrain: {layout: playground}
+path:
+  speed: 0.5
+  segments:
+  - !Line {start: [30, 0], end: [52, 0]}
+  - !Line {start: [52, 0], end: [54, 0]}
+stiffness_policy: U
+damping_policy: U
+slope_source: camera
+human:
+  enabled: true
+  events:
+  - {kind: stop, start: 20.0, duration: 3.0}

@@ -1,0 +1,19 @@
+# Table I, test 7 (A2B2C0): path A2 = uphill, stiffness B2 = policy U, damping C0 = policy D.
+# Written by experiments/make_study_scenarios.py from guide_diagram/study_scenarios.py.
+name: study-test-7
+locomotion: trot
+duration: 90.0
+start_pose: [0, 0, 0]
+terrain: {layout: playground}
+path:
+  speed: 0.5
+  segments:
+  - !Line {start: [0, 0], end: [22, 0]}
+  - !Line {start: [22, 0], end: [24, 0]}
+stiffness_policy: U
+damping_policy: D
+slope_source: camera
+human:
+  enabled: true
+  events:
+  - {kind: stop, start: 20.0, duration: 3.0}

@@ -1,0 +1,19 @@
+# Table I, test 9 (A2B1C2): path A2 = uphill, stiffness B1 = policy N, damping C2 = policy U.
+# Written by experiments/make_study_scenarios.py from guide_diagram/study_scenarios.py.
+name: study-test-9
+locomotion: trot
+duration: 90.0
+start_pose: [0, 0, 0]
+terrain: {layout: playground}
+path:
+  speed: 0.5
+  segments:
+  - !Line {start: [0, 0], end: [22, 0]}
+  - !Line {start: [22, 0], end: [24, 0]}
+stiffness_policy: N
+damping_policy: U
+slope_source: camera
+human:
+  enabled: true
+  events:
+  - {kind: stop, start: 20.0, duration: 3.0}

@@ -1,0 +1,6 @@
+# Issue 3: the walking robot alone, 0.5 m/s forward on flat ground (no admittance).
+name: walk-flat
+locomotion: trot
+duration: 20.0
+terrain: {layout: flat}
+walk_command: [0.5, 0.0, 0.0]
