@@ -507,9 +507,9 @@ def _guide_dog_pull(force_W, duration, *, walking=False, low_pass=False, **optio
 @pytest.mark.parametrize("force_W", [(0.0, 0.0, 0.0), (-50.0, 0.0, 0.0), (0.0, 20.0, 0.0)])
 def test_standing_guide_dog_reads_handle_pull(force_W):
     """Standing robot, constant pull at the grip from t = 0: the raw estimate converges."""
-    out = _guide_dog_pull(force_W, 2.5)
+    out = _guide_dog_pull(force_W, 2.0)
     assert out["z"].min() > 0.45  # still standing
-    late = out["t"] >= 2.0
+    late = out["t"] >= 1.5  # e^{-K_o 1.5 s} < 1e-3
     err = np.abs(out["raw"][late] - out["w_true"][late]).max(axis=0)
     scale = max(np.abs(force_W).max(), 1.0)
     assert err[0] < 0.01 * scale + 0.3 and err[1] < 0.01 * scale + 0.3, err
@@ -518,3 +518,26 @@ def test_standing_guide_dog_reads_handle_pull(force_W):
     k = np.searchsorted(out["t"], 0.2)
     expected = (1.0 - np.exp(-GAIN * out["t"][k])) * out["w_true"][k]
     np.testing.assert_allclose(out["raw"][k], expected, atol=0.03 * scale + 0.3)
+
+
+def test_walking_guide_dog_no_force_small_bias():
+    """Trot at 0.5 m/s on flat ground, no external force: |mean f_x|, |mean f_y| < 5 N."""
+    out = _guide_dog_pull((0.0, 0.0, 0.0), 4.0, walking=True, low_pass=True)
+    assert out["z"].min() > 0.4
+    late = out["t"] >= 3.0
+    mean = out["filtered"][late].mean(axis=0)
+    assert abs(mean[0]) < 5.0 and abs(mean[1]) < 5.0, mean
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("walking", [False, True])
+@pytest.mark.parametrize("force_W", [(-50.0, 0.0, 0.0), (0.0, 20.0, 0.0)])
+def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, walking):
+    """Constant 50 N pull from behind / 20 N from the side, standing and trotting at 0.5 m/s:
+    the low-passed estimate within 10 % (or 3 N) of the true force once settled."""
+    out = _guide_dog_pull(force_W, 10.0, walking=walking, low_pass=True)
+    assert out["z"].min() > 0.4
+    late = out["t"] >= 7.0
+    err = np.abs(out["filtered"][late] - out["w_true"][late]).max(axis=0)
+    tol = max(0.1 * np.abs(force_W).max(), 3.0)
+    assert err[0] < tol and err[1] < tol, err
