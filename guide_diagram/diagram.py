@@ -23,7 +23,7 @@ from pathlib import Path as FilePath
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, OutputPort
 from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
@@ -31,6 +31,7 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
+from guide_diagram import terrain
 from guide_diagram.admittance import VariableAdmittance
 from guide_diagram.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
 from guide_diagram.camera import add_depth_camera_on_frame
@@ -167,8 +168,7 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
-    terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
-    walking = add_walking_robot(builder, terrain_params, start_pose=scenario.start_pose)
+    walking = add_walking_robot(builder, scenario.terrain, start_pose=scenario.start_pose)
     plant, model = walking.plant, walking.model
     builder.Connect(command, walking.velocity_command)
     base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))
@@ -317,6 +317,53 @@ def _collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
     return logs
 
 
+#: The path counts as completed when the reference is this close to its end [m].
+COMPLETION_TOLERANCE = 0.05
+#: A guided run ends this long after the reference reaches the end of the path [s].
+LINGER_AFTER_COMPLETION = 2.0
+
+
+def _add_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]:
+    """Ends the run when the robot falls (trot) or LINGER s after the path is completed.
+
+    Returns a dict that receives ``reason`` ("fell" or "completed") when the run ends early.
+    The fall check is ground truth (torso height and tilt), used only to stop the run.
+    """
+    from guide_diagram.walking import has_fallen
+
+    diagram = simulator.get_system()
+    reference = diagram.GetSubsystemByName("path_reference")
+    arc_length = reference.GetOutputPort("arc_length")
+    end_s = built.path.length - COMPLETION_TOLERANCE
+    walking = built.walking
+    terrain_params = built.scenario.terrain
+    outcome: dict[str, str] = {}
+    completed_at: list[float] = []
+    next_check = [0.0]
+
+    def monitor(root_context) -> EventStatus:
+        t = root_context.get_time()
+        if t < next_check[0]:
+            return EventStatus.Succeeded()
+        next_check[0] = t + LOG_PERIOD
+        if walking is not None:
+            x = walking.plant.GetPositions(walking.plant.GetMyContextFromRoot(root_context))
+            if has_fallen(x, float(terrain.height_at(terrain_params, x[4], x[5]))):
+                outcome["reason"] = "fell"
+                return EventStatus.ReachedTermination(diagram, "the robot fell")
+        s = arc_length.Eval(reference.GetMyContextFromRoot(root_context))[0]
+        if s >= end_s:
+            if not completed_at:
+                completed_at.append(t)
+            elif t >= completed_at[0] + LINGER_AFTER_COMPLETION:
+                outcome["reason"] = "completed"
+                return EventStatus.ReachedTermination(diagram, "path completed")
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    return outcome
+
+
 def run(
     scenario: Scenario,
     duration: float | None = None,
@@ -337,19 +384,13 @@ def run(
     built = build_guide_diagram(scenario)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
-    if built.walking is not None:
-        from guide_diagram.walking import add_fall_monitor
-
-        terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
-        add_fall_monitor(simulator, built.walking, terrain_params)
+    end_reason = _add_monitor(simulator, built)
     simulator.Initialize()
     start = time.perf_counter()
-    status = simulator.AdvanceTo(duration)
+    simulator.AdvanceTo(duration)
     wall_time_s = time.perf_counter() - start
     logs = _collect_logs(built, simulator.get_context())
-    logs["fell"] = np.array(
-        status.reason() == status.ReturnReason.kReachedTerminationCondition
-    )
+    logs["fell"] = np.array(end_reason.get("reason") == "fell")
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
     if out_dir is not None:
         write_outputs(built, logs, summary, FilePath(out_dir))

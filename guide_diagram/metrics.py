@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+LOG_PERIOD = 0.01
+
 if TYPE_CHECKING:
     from guide_diagram.diagram import GuideDiagram
 
@@ -32,7 +34,9 @@ def generic_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[st
     tracking = np.linalg.norm(logs["p_B"][:, :2] - logs["p_R"][:, :2], axis=1)
     force = np.linalg.norm(logs["w_hat"][:, :2], axis=1)
     s = logs["s"]
-    done = np.nonzero(s >= path.length - 0.05)[0]
+    from guide_diagram.diagram import COMPLETION_TOLERANCE
+
+    done = np.nonzero(s >= path.length - COMPLETION_TOLERANCE)[0]
     return {
         "path_length": float(path.length),
         "final_arc_length": float(s[-1]),
@@ -44,6 +48,38 @@ def generic_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[st
         "max_force": float(np.max(force)),
         "tank_min": float(np.min(logs["tank"])),
         "tank_max": float(np.max(logs["tank"])),
+    }
+
+
+def _moving_average(x: np.ndarray, samples: int) -> np.ndarray:
+    if samples <= 1 or len(x) < samples:
+        return x
+    kernel = np.ones(samples) / samples
+    return np.convolve(x, kernel, mode="same")
+
+
+def user_stop_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | None]:
+    """How the robot answers the user's scripted stop (the study's stop at ~20 s for 3 s).
+
+    ``stop_time``: seconds from the user stopping until the robot's speed along the path
+    (0.5 s moving average, which removes the trot's in-stride oscillation) falls below
+    0.1 m/s; ``resume_time``: seconds from the user walking again until it exceeds
+    0.1 m/s. None when that never happens (or the run ended first).
+    """
+    stops = [e for e in built.scenario.human.events if e.kind == "stop"]
+    if not built.scenario.human.enabled or not stops:
+        return {}
+    event = stops[0]
+    t = logs["t"]
+    speed = _moving_average(along_path_velocity(logs), int(round(0.5 / LOG_PERIOD)))
+    t_stop, t_resume = event.start, event.start + event.duration
+    stopped = np.nonzero((t >= t_stop) & (np.abs(speed) < 0.1))[0]
+    moving = np.nonzero((t >= t_resume) & (speed > 0.1))[0]
+    return {
+        "user_stop_at": float(t_stop),
+        "user_resume_at": float(t_resume),
+        "stop_time": float(t[stopped[0]] - t_stop) if stopped.size else None,
+        "resume_time": float(t[moving[0]] - t_resume) if moving.size else None,
     }
 
 
@@ -114,6 +150,7 @@ def summarize(
         "admittance": built.admittance_params.summary(),
     }
     summary.update(generic_metrics(built, logs))
+    summary.update(user_stop_metrics(built, logs))
     if scenario.scripted_wrench:
         summary["stop_force"] = stop_force_metrics(built, logs)
     return summary
