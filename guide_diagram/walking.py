@@ -69,6 +69,14 @@ def _ground_height(terrain: Any, x: float, y: float) -> float:
     return float(terrain_module.height_at(terrain, x, y))
 
 
+def _ground_height_array(terrain: Any, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    if terrain is None:
+        return np.zeros_like(x)
+    from guide_diagram import terrain as terrain_module
+
+    return np.asarray(terrain_module.height_at(terrain, x, y), float)
+
+
 def add_walking_robot(
     builder: DiagramBuilder,
     terrain: Any = None,
@@ -198,7 +206,7 @@ def walk_summary(
         "distance": float(along[-1]),
         "mean_yaw_rate": mean_yaw_rate,
         "yaw_rate_error": abs(mean_yaw_rate - float(command[2])),
-        "min_height": float(np.min(logs["z_B"])),
+        "min_height": float(np.min(logs.get("height", logs["z_B"]))),
         "max_tilt_deg": float(np.degrees(np.max(logs["tilt"]))),
     }
 
@@ -224,9 +232,11 @@ def simulate_walk(
         time_step: plant period (s).
 
     Returns:
-        logs at 100 Hz: ``t``, ``p_B``, ``v_B``, ``u`` (N x 3), ``z_B``, ``tilt`` (N) and
-        ``fell`` (bool); summary: :func:`walk_summary` plus ``fell``, ``duration``
-        (simulated), ``rtf``, ``wall_time_s``.
+        logs at 100 Hz: ``t``, ``p_B``, ``v_B``, ``u`` (N x 3), ``z_B``, ``height`` (above
+        the terrain, ground truth), ``tilt`` (N, rad) and ``fell`` (bool); summary:
+        :func:`walk_summary` plus ``fell``, ``duration`` (simulated), ``rtf`` and
+        ``wall_time_s`` (wall clock), ``rtf_cpu`` and ``cpu_time_s`` (this process's CPU
+        time: what one core does when the machine is shared).
     """
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0, got {duration}")
@@ -249,17 +259,28 @@ def simulate_walk(
     simulator = Simulator(diagram)
     add_fall_monitor(simulator, walking, terrain)
     simulator.Initialize()
-    wall_start = time.perf_counter()
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
     status = simulator.AdvanceTo(duration)
     wall = time.perf_counter() - wall_start
+    cpu = time.process_time() - cpu_start
     fell = status.reason() == status.ReturnReason.kReachedTerminationCondition
     log = state_log.FindLog(simulator.get_context())
     logs: dict[str, Any] = planar_logs(
         log.sample_times(), log.data(), walking.plant.num_positions()
     )
     logs["u"] = np.tile(command, (len(logs["t"]), 1))
+    # ground truth, for the logs only: height of the base above the terrain under it
+    p_B = logs["p_B"]
+    logs["height"] = logs["z_B"] - _ground_height_array(terrain, p_B[:, 0], p_B[:, 1])
     logs["fell"] = bool(fell)
     t_end = float(simulator.get_context().get_time())
     summary: dict[str, Any] = walk_summary(logs, command, start_pose)
-    summary.update(fell=bool(fell), duration=t_end, wall_time_s=wall, rtf=t_end / wall)
+    summary.update(
+        fell=bool(fell),
+        duration=t_end,
+        wall_time_s=wall,
+        rtf=t_end / wall,
+        cpu_time_s=cpu,
+        rtf_cpu=t_end / cpu,
+    )
     return logs, summary

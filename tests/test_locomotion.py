@@ -351,3 +351,16 @@ def test_locomotion_controller_ports():
     assert controller.GetOutputPort("stance").size() == 4
     assert controller.GetOutputPort("phase").size() == 1
     assert controller.params.gait.dt == controller.params.period
+
+
+def test_rotation_zyx_matches_drake():
+    from pydrake.math import RollPitchYaw
+
+    from guide_diagram.locomotion.controller import _rot_zyx
+
+    for yaw, pitch, roll in [(0.3, -0.2, 0.1), (-2.0, 0.5, -0.4)]:
+        np.testing.assert_allclose(
+            _rot_zyx(yaw, pitch, roll),
+            RollPitchYaw(roll, pitch, yaw).ToRotationMatrix().matrix(),
+            atol=1e-14,
+        )

@@ -11,11 +11,18 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
-from guide_diagram import robot
+from guide_diagram import bench, robot
 from guide_diagram.handle_force import HandleForce
 from guide_diagram.walking import SETTLE_TIME, has_fallen, planar_logs, simulate_walk, walk_summary
 
 TARGET_SPEED = 0.5
+
+
+def test_rtf_physics_runs_and_validates():
+    # the benchmark runs and returns a rate; the speed itself is never asserted
+    assert bench.rtf_physics(duration=0.2) > 0.0
+    with pytest.raises(ValueError, match="duration"):
+        bench.rtf_physics(duration=0.0)
 
 
 def test_handle_force_applies_the_force_at_the_grip():

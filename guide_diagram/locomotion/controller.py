@@ -61,7 +61,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from guide_diagram.locomotion.force_distribution import distribute_wrench
-from guide_diagram.locomotion.gait import GaitParams, leg_phases
+from guide_diagram.locomotion.gait import GaitParams, gait_phase, leg_phases
 from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.locomotion.kinematics import KinematicState, RobotKinematics
 from guide_diagram.locomotion.swing import raibert_foothold, swing_trajectory
@@ -266,19 +266,18 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+def _rot_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
+    """R_z(yaw) R_y(pitch) R_x(roll)."""
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(roll), math.sin(roll)
+    return np.array(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
 
 
 def trot_step(
@@ -315,35 +314,37 @@ def trot_step(
     lifted = memory.was_stance & ~stance
     liftoff[lifted] = ks.p_WC[lifted]
     plane = fit_ground_plane(footholds)
-    # --- command in F_W
+    # --- command in F_W (plain floats: these are 2-vectors)
     vx, vy, wz = (float(c) for c in command)
     yaw = ks.yaw
     c, s = math.cos(yaw), math.sin(yaw)
-    v_des = np.array([c * vx - s * vy, s * vx + c * vy])
-    v_xy = ks.v_WB[:2]
-    v_H = np.array([c * v_xy[0] + s * v_xy[1], -s * v_xy[0] + c * v_xy[1]])
-    v_int = memory.v_int + (np.array([vx, vy]) - v_H) * dt
-    n_int = float(np.hypot(v_int[0], v_int[1]))
+    x_B, y_B, z_B = ks.p_WB.tolist()
+    vbx, vby, vbz = ks.v_WB.tolist()
+    vdx, vdy = c * vx - s * vy, s * vx + c * vy
+    v_des = np.array([vdx, vdy])
+    # integral of the velocity error in the heading frame, bounded
+    i0 = float(memory.v_int[0]) + (vx - (c * vbx + s * vby)) * dt
+    i1 = float(memory.v_int[1]) + (vy - (-s * vbx + c * vby)) * dt
+    n_int = math.hypot(i0, i1)
     if n_int > params.v_int_max:
-        v_int *= params.v_int_max / n_int
+        i0, i1 = i0 * params.v_int_max / n_int, i1 * params.v_int_max / n_int
     yaw_err = _wrap(memory.yaw_des + wz * dt - yaw)
     yaw_err = min(max(yaw_err, -params.yaw_error_max), params.yaw_error_max)
     yaw_des = yaw + yaw_err
     # --- targets from the estimated ground
-    g = plane.gradient
-    g_heading = c * g[0] + s * g[1]
-    g_left = -s * g[0] + c * g[1]
-    pitch_d = -params.pitch_follow * math.atan(g_heading)
-    roll_d = params.pitch_follow * math.atan(g_left)
-    R_d = _rot_z(yaw_des) @ _rot_y(pitch_d) @ _rot_x(roll_d)
-    z_d = plane.height(ks.p_WB[0], ks.p_WB[1]) + params.base_height
-    zdot_d = float(g @ v_des)
+    gx, gy = plane.b, plane.c
+    pitch_d = -params.pitch_follow * math.atan(c * gx + s * gy)
+    roll_d = params.pitch_follow * math.atan(-s * gx + c * gy)
+    R_d = _rot_zyx(yaw_des, pitch_d, roll_d)
+    z_d = plane.height(x_B, y_B) + params.base_height
+    zdot_d = gx * vdx + gy * vdy
     # --- desired body wrench about the CoM (F_W)
-    a_xy = params.kv_xy * (v_des - v_xy)
-    a_xy += params.ki_xy * np.array([c * v_int[0] - s * v_int[1], s * v_int[0] + c * v_int[1]])
-    a_xy += wz * np.array([-v_des[1], v_des[0]])
-    a_z = params.kp_height * (z_d - ks.p_WB[2]) + params.kd_height * (zdot_d - ks.v_WB[2])
-    force = body.mass * np.array([a_xy[0], a_xy[1], a_z + GRAVITY])
+    ki, kv = params.ki_xy, params.kv_xy
+    ax = kv * (vdx - vbx) + ki * (c * i0 - s * i1) - wz * vdy
+    ay = kv * (vdy - vby) + ki * (s * i0 + c * i1) + wz * vdx
+    az = params.kp_height * (z_d - z_B) + params.kd_height * (zdot_d - vbz)
+    m = body.mass
+    force = np.array([m * ax, m * ay, m * (az + GRAVITY)])
     R = ks.R_WB
     E = R_d @ R.T
     e_R = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
@@ -351,6 +352,8 @@ def trot_step(
     kp = np.array([params.kp_roll_pitch, params.kp_roll_pitch, params.kp_yaw])
     kd = np.array([params.kd_roll_pitch, params.kd_roll_pitch, params.kd_yaw])
     moment = R @ (body.I_B @ (R.T @ (kp * e_R + kd * w_err)))
+    v_xy = ks.v_WB[:2]
+    v_int = np.array([i0, i1])
     # --- stance forces
     f = distribute_wrench(
         ks.p_WC - ks.p_WCcm,
@@ -406,14 +409,17 @@ class TrotController(LeafSystem):
     input_ports:
     - state (plant state q, v)
     - velocity_command (3: v_x, v_y m/s, w_z rad/s; heading frame of F_B)
-    - stance (4 flags, LF RF LH RH, from the gait scheduler)
-    - phase (1, gait cycle phase)
     output_ports:
     - joint_torques (12 N m, order JOINT_NAMES, unsaturated; held between ticks)
     @endsystem
 
     State: the torques (12, output) and :class:`TrotMemory` (31), updated every
     ``params.period`` by a periodic discrete update (and once at initialization).
+
+    The gait schedule is the clock of :mod:`.gait`, evaluated at the update time with the
+    same pure functions as :class:`~.gait.TrotGaitScheduler` (whose ``stance`` and ``phase``
+    outputs are therefore exactly the schedule these torques were computed with); reading
+    it through ports would cost a Python output evaluation per tick for nothing.
     """
 
     def __init__(
@@ -429,8 +435,6 @@ class TrotController(LeafSystem):
         nx = plant.num_multibody_states()
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._command_port = self.DeclareVectorInputPort("velocity_command", 3)
-        self._stance_port = self.DeclareVectorInputPort("stance", 4)
-        self._phase_port = self.DeclareVectorInputPort("phase", 1)
         self._tau_index = self.DeclareDiscreteState(12)
         self._memory_index = self.DeclareDiscreteState(TrotMemory.SIZE)
         self._torque_port = self.DeclareStateOutputPort("joint_torques", self._tau_index)
@@ -445,14 +449,14 @@ class TrotController(LeafSystem):
     def body(self) -> BodyModel:
         return self._body
 
-    def _inputs(self, context: Context) -> tuple[KinematicState, np.ndarray, np.ndarray]:
-        ks = self._kin.compute(self._state_port.Eval(context))
-        stance = self._stance_port.Eval(context) > 0.5
-        _, progress = leg_phases(float(self._phase_port.Eval(context)[0]), self._params.gait)
-        return ks, stance, progress
+    def _schedule(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
+        gait = self._params.gait
+        return leg_phases(gait_phase(context.get_time(), gait), gait)
 
-    def _step(self, context: Context, memory: TrotMemory, out: DiscreteValues) -> None:
-        ks, stance, progress = self._inputs(context)
+    def _step(
+        self, context: Context, ks: KinematicState, memory: TrotMemory, out: DiscreteValues
+    ) -> None:
+        stance, progress = self._schedule(context)
         tau, new_memory, _ = trot_step(
             ks,
             self._command_port.Eval(context),
@@ -467,9 +471,9 @@ class TrotController(LeafSystem):
 
     def _initialize(self, context: Context, out: DiscreteValues) -> None:
         ks = self._kin.compute(self._state_port.Eval(context))
-        stance = self._stance_port.Eval(context) > 0.5
-        self._step(context, TrotMemory.initial(ks, stance), out)
+        stance, _ = self._schedule(context)
+        self._step(context, ks, TrotMemory.initial(ks, stance), out)
 
     def _update(self, context: Context, out: DiscreteValues) -> None:
         memory = TrotMemory.from_vector(context.get_discrete_state(self._memory_index).value())
-        self._step(context, memory, out)
+        self._step(context, self._kin.compute(self._state_port.Eval(context)), memory, out)

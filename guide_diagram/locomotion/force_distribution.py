@@ -36,9 +36,8 @@ reachable the solution meets it up to the small regularisation :math:`\lambda`; 
 not (two stance feet cannot make a moment about the line through them), it is the closest
 reachable wrench in the weighted norm :math:`S`. With two stance feet (a trot pair) the
 moment about the line :math:`d` through them is fixed by their total force,
-:math:`d \cdot M = d \cdot (r_1 \times F)`; its row is down-weighted by ``line_weight`` so
-that an unreachable moment there does not bend the force (the other pair corrects it half a
-period later).
+:math:`d \cdot M = d \cdot (r_1 \times F)`; the controller keeps it consistent by leaning
+(footholds offset against a sustained horizontal force, :mod:`.swing`).
 """
 
 from __future__ import annotations
@@ -47,6 +46,21 @@ import math
 
 import numpy as np
 from scipy.optimize import nnls
+
+try:  # the compiled Lawson-Hanson solver without the wrapper's checks (about 30 us a call)
+    from scipy.optimize._slsqplib import nnls as _nnls_raw
+
+    def _nnls(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        x, _, info = _nnls_raw(A, b, 3 * A.shape[1])
+        if info == 3:
+            raise RuntimeError("nnls: maximum number of iterations reached")
+        return x
+
+    _nnls(np.eye(2), np.array([1.0, -1.0]))  # the private signature still holds
+except Exception:  # pragma: no cover - other SciPy versions
+
+    def _nnls(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return nnls(A, b)[0]
 
 #: Default ground normal (F_W).
 UP = np.array([0.0, 0.0, 1.0])
@@ -59,30 +73,36 @@ def skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
 
+def _basis(normal: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    nx, ny, nz = (float(a) for a in normal)
+    k = 1.0 / math.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx * k, ny * k, nz * k
+    tx, ty, tz = 1.0 - nx * nx, -nx * ny, -nx * nz  # x_W projected on the tangent plane
+    if tx < 1e-9:  # n along x_W: project y_W instead
+        tx, ty, tz = -ny * nx, 1.0 - ny * ny, -ny * nz
+    k = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
+    tx, ty, tz = tx * k, ty * k, tz * k
+    t2 = (ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx)
+    return (nx, ny, nz), (tx, ty, tz), t2
+
+
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit tangents (t1, t2) with (t1, t2, n) right-handed; t1 is along x_W projected."""
-    nx, ny, nz = (float(a) for a in normal)
-    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
-    nx, ny, nz = nx / norm, ny / norm, nz / norm
-    t = (1.0 - nx * nx, -nx * ny, -nx * nz)
-    if t[0] < 1e-9:  # n along x: use y projected instead
-        t = (-ny * nx, 1.0 - ny * ny, -ny * nz)
-    tn = math.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
-    t1 = np.array(t) / tn
-    t2 = np.array(
-        [ny * t1[2] - nz * t1[1], nz * t1[0] - nx * t1[2], nx * t1[1] - ny * t1[0]]
-    )
-    return t1, t2
+    _, t1, t2 = _basis(normal)
+    return np.array(t1), np.array(t2)
 
 
 def pyramid_edges(normal: np.ndarray, mu: float) -> np.ndarray:
     """3 x 4 matrix of the friction-pyramid edges n +- mu t1, n +- mu t2 (unit normal part)."""
     if not mu > 0:
         raise ValueError(f"mu must be > 0, got {mu}")
-    n = np.asarray(normal, float)
-    n = n / math.sqrt(float(n @ n))
-    t1, t2 = tangent_basis(n)
-    return np.column_stack([n + mu * t1, n - mu * t1, n + mu * t2, n - mu * t2])
+    n, t1, t2 = _basis(normal)
+    return np.array(
+        [
+            [n[k] + mu * t1[k], n[k] - mu * t1[k], n[k] + mu * t2[k], n[k] - mu * t2[k]]
+            for k in range(3)
+        ]
+    )
 
 
 def wrench_matrix(r: np.ndarray) -> np.ndarray:
@@ -100,7 +120,6 @@ def distribute_wrench(
     weights: np.ndarray = DEFAULT_WEIGHTS,
     f_min: float = 5.0,
     regularization: float = 1e-4,
-    line_weight: float = 1.0,
 ) -> np.ndarray:
     """Ground reaction forces (4 x 3, F_W, N) of the feet realising ``wrench`` about the CoM.
 
@@ -113,8 +132,6 @@ def distribute_wrench(
         weights: diagonal of S, the weights of the wrench rows.
         f_min: least normal force of a stance foot (N), >= 0.
         regularization: lambda, the weight of the edge forces' squared norm.
-        line_weight: with two stance feet, the factor on the weight of the moment component
-            along the line through them (which only their total force can make).
     """
     r = np.asarray(r, float)
     stance = np.asarray(stance, bool)
@@ -130,23 +147,22 @@ def distribute_wrench(
         return f
     E = pyramid_edges(normal, mu)
     n_beta = 4 * legs.size
-    AE = np.empty((6, n_beta))
-    for j, i in enumerate(legs):
-        AE[:3, 4 * j : 4 * j + 4] = E
-        AE[3:, 4 * j : 4 * j + 4] = skew(r[i]) @ E
+    M = np.zeros((6 + n_beta, n_beta))
+    R = r[legs]
+    rx, ry, rz = R[:, 0:1], R[:, 1:2], R[:, 2:3]
+    M[0:3] = np.tile(E, legs.size)
+    M[3] = (ry * E[2] - rz * E[1]).ravel()  # moments r x e_k of the edges
+    M[4] = (rz * E[0] - rx * E[2]).ravel()
+    M[5] = (rx * E[1] - ry * E[0]).ravel()
     beta_min = f_min / 4.0
-    b = np.asarray(wrench, float) - AE.sum(axis=1) * beta_min
-    S = np.diag(np.asarray(weights, float))
-    if legs.size == 2 and line_weight != 1.0:
-        # Two point feet cannot make a moment about the line through them that differs from
-        # the one their total force makes: down-weight that component instead of bending the
-        # force to chase it.
-        d = r[legs[1]] - r[legs[0]]
-        d = d / math.sqrt(float(d @ d))
-        S[3:, 3:] = S[3:, 3:] @ (np.eye(3) - (1.0 - line_weight) * np.outer(d, d))
-    M = np.vstack([S @ AE, np.sqrt(regularization) * np.eye(n_beta)])
-    rhs = np.concatenate([S @ b, -np.sqrt(regularization) * beta_min * np.ones(n_beta)])
-    beta, _ = nnls(M, rhs)
+    S = np.asarray(weights, float)
+    rhs = np.empty(6 + n_beta)
+    rhs[:6] = S * (np.asarray(wrench, float) - M[:6].sum(axis=1) * beta_min)
+    M[:6] *= S[:, None]
+    sqrt_reg = math.sqrt(regularization)
+    np.fill_diagonal(M[6:], sqrt_reg)
+    rhs[6:] = -sqrt_reg * beta_min
+    beta = _nnls(M, rhs)
     beta = beta.reshape(-1, 4) + beta_min
     f[legs] = beta @ E.T
     return f

@@ -2,13 +2,17 @@
 
 ::
 
-                       ┌───────────────────┐ stance, phase
-                       │ TrotGaitScheduler ├──────────┬──────────────────► stance, phase
-                       └───────────────────┘          │
-    state ───────────────────────────────► ┌──────────▼─────┐ tau  ┌────────────┐
+                       ┌───────────────────┐
+                       │ TrotGaitScheduler ├─────────────────────────────► stance, phase
+                       └───────────────────┘   (same clock, same params)
+    state ───────────────────────────────► ┌────────────────┐ tau  ┌────────────┐
     velocity_command ─────────────────────►│ TrotController ├─────►│ Saturation ├─► joint_torques
                                            │ (500 Hz)       │      │ (+-80 N m) │
                                            └────────────────┘      └────────────┘
+
+The controller evaluates the gait clock itself (the pure functions of :mod:`.gait`, at its
+own update times, with the scheduler's parameters), so the exported ``stance`` and
+``phase`` are exactly the schedule the held torques were computed with.
 
 The saturation is Drake's C++ ``Saturation`` block at the actuators' effort limits, so the
 exported ``joint_torques`` are exactly what the plant applies (the momentum observer
@@ -64,8 +68,6 @@ class LocomotionController(Diagram):
             [plant.GetJointActuatorByName(n, model).effort_limit() for n in JOINT_NAMES]
         )
         saturation = builder.AddNamedSystem("saturation", Saturation(-limits, limits))
-        builder.Connect(gait.GetOutputPort("stance"), trot.GetInputPort("stance"))
-        builder.Connect(gait.GetOutputPort("phase"), trot.GetInputPort("phase"))
         builder.Connect(trot.GetOutputPort("joint_torques"), saturation.get_input_port())
         builder.ExportInput(trot.GetInputPort("state"), "state")
         builder.ExportInput(trot.GetInputPort("velocity_command"), "velocity_command")

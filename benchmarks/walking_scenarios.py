@@ -1,0 +1,51 @@
+"""Runs the issue-3 walking scenarios and prints their summaries as JSON.
+
+Usage: ``.venv/bin/python benchmarks/walking_scenarios.py [DURATION_S] [OUT.json] [NAME ...]``
+
+Scenarios (0.5 m/s forward): ``walk-flat``, ``walk-uphill`` (start on the flat before the
+8.5 deg slope of the playground), ``walk-downhill`` (start on the plateau before the down
+slope), ``walk-turn`` (yaw rate 0.25 rad/s: a 2 m radius), ``pull-behind`` and
+``pull-side`` (a constant 50 N horizontal force at the handle grip, from behind / from the
+left, on flat ground).
+"""
+
+import json
+import sys
+
+from guide_diagram.terrain import TerrainParams
+from guide_diagram.walking import simulate_walk
+
+SPEED = 0.5
+SCENARIOS = {
+    "walk-flat": {},
+    "walk-uphill": {"terrain": "playground", "start_pose": (0.0, 0.0, 0.0)},
+    "walk-downhill": {"terrain": "playground", "start_pose": (29.0, 0.0, 0.0)},
+    "walk-turn": {"command": (SPEED, 0.0, SPEED / 2.0)},
+    "pull-behind": {"handle_force_W": (-50.0, 0.0, 0.0)},
+    "pull-side": {"handle_force_W": (0.0, 50.0, 0.0)},
+}
+
+
+def run(name: str, duration: float) -> dict:
+    kwargs = dict(SCENARIOS[name])
+    kwargs.setdefault("command", (SPEED, 0.0, 0.0))
+    if kwargs.get("terrain") == "playground":
+        kwargs["terrain"] = TerrainParams(layout="playground")
+    _, summary = simulate_walk(duration=duration, **kwargs)
+    return summary
+
+
+def main() -> None:
+    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
+    names = sys.argv[3:] or list(SCENARIOS)
+    results = {}
+    for name in names:
+        results[name] = run(name, duration)
+        print(name, json.dumps(results[name]), flush=True)
+    if len(sys.argv) > 2:
+        with open(sys.argv[2], "w") as f:
+            json.dump(results, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

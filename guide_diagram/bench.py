@@ -1,0 +1,72 @@
+"""Real-time factors: physics alone (C++ PD, no Python per step) and walking alone.
+
+``rtf_physics`` holds the robot standing with the plant's own PD controllers on the
+actuators (``PdControllerGains``, desired state from a ``ConstantVectorSource``): the same
+plant, contact model and time step as the walking runs, with no Python in the loop, so it is
+the ceiling the Python controller is measured against. ``rtf_walk`` is the trot controller
+walking at 0.5 m/s on flat ground. Both are measured in one process by :func:`run_bench`
+(simulated time over wall time of ``Simulator.AdvanceTo``, after ``Initialize``; building
+and the first-call costs are left out).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from guide_diagram import robot
+from guide_diagram.walking import simulate_walk
+
+#: Joint PD gains of the standing benchmark (N m/rad, N m s/rad).
+STAND_KP = 300.0
+STAND_KD = 8.0
+
+
+def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = None) -> float:
+    """Real-time factor of the plant standing under the actuators' C++ PD controllers."""
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    builder = DiagramBuilder()
+    plant, _, model = robot.add_plant(builder, time_step=time_step, terrain=terrain, finalize=False)
+    for name in robot.JOINT_NAMES:
+        plant.GetJointActuatorByName(name, model).set_controller_gains(
+            PdControllerGains(p=STAND_KP, d=STAND_KD)
+        )
+    plant.Finalize()
+    x_d = np.concatenate([robot.NOMINAL_JOINT_POSITIONS, np.zeros(len(robot.JOINT_NAMES))])
+    source = builder.AddSystem(ConstantVectorSource(x_d))
+    builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
+    feedforward = builder.AddSystem(ConstantVectorSource(np.zeros(len(robot.JOINT_NAMES))))
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(model))
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def rtf_walk(duration: float = 5.0, time_step: float = 1e-3) -> float:
+    """Real-time factor of the trot controller walking 0.5 m/s on flat ground."""
+    _, summary = simulate_walk((0.5, 0.0, 0.0), duration=duration, time_step=time_step)
+    if summary["fell"]:
+        raise RuntimeError("the robot fell during the walking benchmark")
+    return float(summary["rtf"])
+
+
+def run_bench(duration: float = 5.0, time_step: float = 1e-3) -> dict[str, float]:
+    """Both real-time factors measured in one run, and their ratio."""
+    physics = rtf_physics(duration, time_step)
+    walk = rtf_walk(duration, time_step)
+    return {
+        "rtf_physics": physics,
+        "rtf_walk": walk,
+        "walk_over_physics": walk / physics,
+        "duration": duration,
+        "time_step": time_step,
+    }
