@@ -32,7 +32,8 @@ system-deps:
 	fi
 
 demo: $(STAMP)
-	$(BIN)/guide-dog simulate slope-tank --out $(OUT)/slope-tank
+	$(BIN)/guide-dog simulate stop-force-ideal --out $(OUT)/stop-force-ideal
+	$(BIN)/guide-dog simulate slope-tank-ideal --out $(OUT)/slope-tank-ideal
 
 test: $(STAMP)
 	$(BIN)/ruff check guide_diagram tests experiments benchmarks

@@ -216,8 +216,11 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
                  camera=camera, walking=walking, logs=logs)
 
 
-def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
-    """Wire the closed loop of DESIGN.md for ``scenario`` (validated first)."""
+def build_guide_diagram(scenario: Scenario, with_loggers: bool = True) -> GuideDiagram:
+    """Wire the closed loop of DESIGN.md for ``scenario`` (validated first).
+
+    ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram).
+    """
     scenario.validate()
     adm = resolve_admittance(scenario)
     period = scenario.control_period
@@ -280,7 +283,7 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
     builder.Connect(admittance.GetOutputPort("velocity_error"),
                     tank.GetInputPort("velocity_error"))
 
-    loggers = _add_loggers(builder, {
+    log_ports = {
         "p_B": robot_pose,
         "p_R": reference.GetOutputPort("reference_pose"),
         "dp_R": reference.GetOutputPort("reference_velocity"),
@@ -298,7 +301,8 @@ def build_guide_diagram(scenario: Scenario) -> GuideDiagram:
         "tank": tank.GetOutputPort("energy"),
         "storage": admittance.GetOutputPort("storage"),
         **extra_logs,
-    })
+    }
+    loggers = _add_loggers(builder, log_ports) if with_loggers else {}
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")
     return GuideDiagram(diagram, scenario, adm, path, loggers, walking=body.walking)
