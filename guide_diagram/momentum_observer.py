@@ -54,9 +54,14 @@ contacts and their impacts are counted. Measured: bias -0.4 N, ripple 0.02 N, a 
 pull reads 19.9 N, a 50 N pull from behind 50.3 N. The ``stance`` input is then unused
 (kept for the paper's mode and the port contract).
 
-The contact point of a foot is taken ``foot_contact_offset`` metres below the origin of the
-foot frame ``{leg}_FOOT`` along -z_W (0 when the frame is already at the sole; the sphere
-radius when it is at the centre of a spherical foot).
+The contact point of a foot is taken ``foot_contact_offset`` metres from the origin of the
+foot frame ``{leg}_FOOT`` against the ground normal (0 when the frame is already at the sole;
+the sphere radius when it is at the centre of a spherical foot, as on the guide dog). The
+normal is that of the least-squares plane through the footholds, the foot-frame origins of
+each foot's last stance (the gait schedule's flags), kept in the state: proprioception
+only, as the locomotion controller does. *Why:* on the 8.5° slope the contact point sits
+4.4 mm downhill of the point straight below the sphere centre; taking the vertical instead
+biased f_x by about -4 N while trotting uphill.
 
 Discretisation (period dt, 1 kHz by default). At tick k the observer has the momentum
 :math:`\\mu_k` and :math:`h_k`, the modelled rate of change over the step that led to it
@@ -109,10 +114,12 @@ from pydrake.systems.framework import Context, DiscreteValues, EventStatus, Leaf
 from pydrake.systems.primitives import LinearSystem
 
 from guide_diagram.config import ObserverParams
+from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.robot import FOOT_RADIUS
 
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")
+_Z_W = np.array([0.0, 0.0, 1.0])
 _SINGULAR_DET = 1e-5  # |det J| below which a leg counts as singular [m^3]
 _DAMPING_SQ = 4e-4  # lambda^2 of the damped least-squares fallback, lambda = 0.02 m [m^2]
 
@@ -252,6 +259,22 @@ def planar_wrench_in_heading_frame(
     )
 
 
+def ground_normal_from_footholds(footholds: np.ndarray) -> np.ndarray:
+    """Upward unit normal of the least-squares plane through the footholds (n×3, F_W).
+
+    The footholds are the foot-frame origins (sphere centres) of the last stance of each
+    foot, so the plane is parallel to the ground the robot stands on. Fewer than three or
+    collinear footholds give z_W.
+    """
+    P = np.asarray(footholds, dtype=float)
+    if len(P) < 3:
+        return _Z_W.copy()
+    try:
+        return fit_ground_plane(P).normal
+    except ValueError:
+        return _Z_W.copy()
+
+
 def yaw_of_rotation(R_WB: np.ndarray) -> float:
     """Heading angle of F_B: the yaw of its x axis projected on the horizontal plane [rad]."""
     return float(np.arctan2(R_WB[1, 0], R_WB[0, 0]))
@@ -319,8 +342,9 @@ class MomentumObserver(LeafSystem):
         @endsystem
 
     Discrete at ``period`` (1 kHz default, first tick at t = 0), state groups ``wrench_com``
-    (6), ``momentum_estimate`` rho (6), ``wrench`` (3), an ``initialized`` flag (1) and the
-    previous velocity (nv, for the backward difference); the outputs are state. The first
+    (6), ``momentum_estimate`` rho (6), ``wrench`` (3), an ``initialized`` flag (1), the
+    previous velocity (nv, for the backward difference) and the footholds (3 per leg, for
+    the ground normal); the outputs are state. The first
     tick sets rho_0 = mu of the state it reads (not an initialization event: a discrete
     MultibodyPlant with sampled output ports, Drake's default, hands a consumer's update at
     t_k the state x_{k+1}, while an initialization event sees x_0, which would leave a step
@@ -392,7 +416,6 @@ class MomentumObserver(LeafSystem):
         self._h_gravity[:3] = self._mass * plant.gravity_field().gravity_vector()
         self._world = plant.world_frame()
         self._offset = float(foot_contact_offset)
-        self._offset_row = np.full(3, -self._offset)
 
         # Index maps: leg joint -> velocity index and -> actuator index.
         B = plant.MakeActuationMatrix()  # nv × nu permutation
@@ -432,6 +455,7 @@ class MomentumObserver(LeafSystem):
         self._wrench_index = self.DeclareDiscreteState(3)
         self._init_index = self.DeclareDiscreteState(1)  # 0 until the first tick
         self._v_prev_index = self.DeclareDiscreteState(plant.num_velocities())
+        self._foothold_index = self.DeclareDiscreteState(3 * len(self._legs))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("wrench_com", self._w_index)
         self.DeclareStateOutputPort("wrench", self._wrench_index)
@@ -467,23 +491,26 @@ class MomentumObserver(LeafSystem):
         u: np.ndarray,
         legs: Sequence[int] | None = None,
         vdot: np.ndarray | None = None,
+        ground_normal: np.ndarray = _Z_W,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Reconstructed ground reaction forces f_i (n×3, F_W, N) and contact points p_WC_i
         (n×3, m) of the legs ``legs`` (default all) at state x with actuator torques u
-        (``vdot``, the accelerations for the ``"full"`` leg dynamics, default 0).
+        (``vdot``, the accelerations for the ``"full"`` leg dynamics, default 0; the contact
+        point is ``foot_contact_offset`` from the foot frame against ``ground_normal``).
 
         Sets the observer's own plant context to x.
         """
         plant, ctx = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(ctx, x)
         legs = np.arange(len(self._legs)) if legs is None else np.asarray(legs, dtype=int)
-        forces, points = self._foot_forces(u, legs, vdot)
+        forces, points, _ = self._foot_forces(u, legs, vdot, np.asarray(ground_normal, float))
         return np.array(forces).reshape(-1, 3), np.array(points).reshape(-1, 3)
 
     def _foot_forces(
-        self, u: np.ndarray, legs: np.ndarray, vdot: np.ndarray | None
-    ) -> tuple[list, list]:
-        """Per-leg forces and contact points as lists of 3-lists (context already set)."""
+        self, u: np.ndarray, legs: np.ndarray, vdot: np.ndarray | None, n_W: np.ndarray
+    ) -> tuple[list, list, list]:
+        """Per-leg forces, contact points and foot-frame origins as lists of 3-lists
+        (context already set); ``n_W`` the upward unit ground normal."""
         plant, ctx = self._plant, self._plant_context
         rows = self._v_idx[legs].ravel()  # velocity indices of the legs' joints
         tau = -plant.CalcGravityGeneralizedForces(ctx)
@@ -493,13 +520,15 @@ class MomentumObserver(LeafSystem):
         if self._full_dynamics and vdot is not None:
             b_flat += plant.CalcMassMatrix(ctx)[rows] @ vdot
         b_flat = b_flat.tolist()
-        forces, points = [], []
+        ox, oy, oz = (-self._offset * n_W).tolist()  # contact point from the foot origin, F_W
+        p_FC_row = -self._offset * n_W
+        forces, points, origins = [], [], []
         for n, i in enumerate(legs.tolist()):
             b = b_flat[3 * n : 3 * n + 3]
             foot = self._feet[i]
             X_WF = foot.CalcPoseInWorld(ctx)
-            # Contact point r = (0, 0, -offset) from the foot origin in F_W, in the foot frame.
-            p_FC = self._offset_row * X_WF.rotation().matrix()[2]
+            # The contact point -offset n_W from the foot origin, in the foot frame: R_WF^T r.
+            p_FC = p_FC_row @ X_WF.rotation().matrix()
             J = plant.CalcJacobianTranslationalVelocity(
                 ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
             )[:, self._v_slice[i]]
@@ -508,8 +537,9 @@ class MomentumObserver(LeafSystem):
                 f = foot_force_from_torques(J, -np.asarray(b), np.zeros(3)).tolist()
             cx, cy, cz = X_WF.translation().tolist()
             forces.append(f)
-            points.append([cx, cy, cz - self._offset])
-        return forces, points
+            points.append([cx + ox, cy + oy, cz + oz])
+            origins.append([cx, cy, cz])
+        return forces, points, origins
 
     def calc_momentum_and_h(
         self,
@@ -517,13 +547,22 @@ class MomentumObserver(LeafSystem):
         u: np.ndarray,
         stance: np.ndarray,
         vdot: np.ndarray | None = None,
+        ground_normal: np.ndarray = _Z_W,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x.
 
         ``u`` are the joint torques in actuator order, ``stance`` the flags (ignored with
         ``contact_legs="all"``), ``vdot`` the accelerations of the ``"full"`` leg dynamics
-        (default 0). Uses (and overwrites) the observer's own plant context.
+        (default 0), ``ground_normal`` the upward ground normal that places the contact
+        points. Uses (and overwrites) the observer's own plant context.
         """
+        mu, h, p_WG, _, _ = self._momentum_and_h(
+            x, u, stance, vdot, np.asarray(ground_normal, float)
+        )
+        return mu, h, p_WG
+
+    def _momentum_and_h(self, x, u, stance, vdot, n_W):
+        """calc_momentum_and_h plus the legs computed and their foot-frame origins."""
         plant, ctx = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(ctx, x)
         p_WG = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
@@ -537,8 +576,8 @@ class MomentumObserver(LeafSystem):
         else:
             legs = np.flatnonzero(np.asarray(stance)[: len(self._legs)] > 0.5)
         if legs.size == 0:
-            return mu, h, p_WG
-        forces, points = self._foot_forces(u, legs, vdot)
+            return mu, h, p_WG, legs, []
+        forces, points, origins = self._foot_forces(u, legs, vdot, n_W)
         gx, gy, gz = p_WG.tolist()
         fx = fy = fz = tx = ty = tz = 0.0
         for (f0, f1, f2), (cx, cy, cz) in zip(forces, points, strict=True):
@@ -550,7 +589,7 @@ class MomentumObserver(LeafSystem):
             ty += rz * f0 - rx * f2
             tz += rx * f1 - ry * f0
         h += (fx, fy, fz, tx, ty, tz)
-        return mu, h, p_WG
+        return mu, h, p_WG, legs, origins
 
     def _planar_wrench(self, w: np.ndarray, p_WG: np.ndarray) -> np.ndarray:
         """(f_x, f_y, tau_z) in the heading frame, torque about O_B (scalar arithmetic)."""
@@ -575,7 +614,23 @@ class MomentumObserver(LeafSystem):
         if self._full_dynamics and not first:
             v_prev = context.get_discrete_state(self._v_prev_index).get_value()
             vdot = (v - v_prev) / self._period
-        mu, h, p_WG = self.calc_momentum_and_h(x, u, stance, vdot)
+        if first:  # the robot starts standing: every foot is a foothold
+            self._plant.SetPositionsAndVelocities(self._plant_context, x)
+            footholds = np.array(
+                [f.CalcPoseInWorld(self._plant_context).translation() for f in self._feet]
+            ).reshape(-1, 3)
+        else:
+            footholds = np.array(
+                context.get_discrete_state(self._foothold_index).get_value()
+            ).reshape(-1, 3)
+        n_W = ground_normal_from_footholds(footholds)
+        mu, h, p_WG, legs, origins = self._momentum_and_h(x, u, stance, vdot, n_W)
+        # Footholds: the foot-frame origins of the legs the schedule has in stance.
+        stance_flags = np.asarray(stance)
+        for i, p in zip(legs.tolist(), origins, strict=True):
+            if stance_flags[i] > 0.5:
+                footholds[i] = p
+        discrete_state.set_value(self._foothold_index, footholds.ravel())
         if first:
             rho = mu - self._period * h  # rho_0 = mu(0), so w_0 = 0
             discrete_state.set_value(self._init_index, np.ones(1))
@@ -594,6 +649,7 @@ __all__ = [
     "LEG_JOINTS",
     "MomentumObserver",
     "foot_force_from_torques",
+    "ground_normal_from_footholds",
     "observer_linear_model",
     "observer_step",
     "planar_wrench_in_heading_frame",

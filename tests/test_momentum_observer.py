@@ -33,6 +33,7 @@ from guide_diagram.momentum_observer import (
     MomentumObserver,
     _solve_transposed_3x3,
     foot_force_from_torques,
+    ground_normal_from_footholds,
     observer_linear_model,
     observer_step,
     planar_wrench_in_heading_frame,
@@ -160,6 +161,17 @@ def test_foot_force_bounded_at_singular_jacobian():
     np.testing.assert_allclose(f2[1], -tau)
 
 
+def test_ground_normal_from_footholds():
+    angle = np.radians(8.5)
+    n = np.array([-np.sin(angle), 0.0, np.cos(angle)])  # uphill along +x
+    P = np.array([[0.4, 0.2, 0.0], [0.4, -0.2, 0.0], [-0.4, 0.2, 0.0], [-0.4, -0.2, 0.0]])
+    P[:, 2] = np.tan(angle) * P[:, 0] + 0.03
+    np.testing.assert_allclose(ground_normal_from_footholds(P), n, atol=1e-12)
+    line = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.1], [2.0, 0.0, 0.2]])
+    np.testing.assert_allclose(ground_normal_from_footholds(line), [0, 0, 1])
+    np.testing.assert_allclose(ground_normal_from_footholds(P[:2]), [0, 0, 1])
+
+
 def test_wrench_about_point_by_hand():
     p_WP = np.array([1.0, 0.0, 0.0])
     p_WF = np.array([[1.0, 1.0, 0.0], [2.0, 0.0, 0.0]])
@@ -224,9 +236,9 @@ def test_structure():
     assert obs.GetOutputPort("wrench_com").size() == 6
     assert obs.GetOutputPort("wrench").size() == 3
     ctx = obs.CreateDefaultContext()
-    assert ctx.num_discrete_state_groups() == 5
-    sizes = [ctx.get_discrete_state(i).size() for i in range(5)]
-    assert sizes == [6, 6, 3, 1, plant.num_velocities()]
+    assert ctx.num_discrete_state_groups() == 6
+    sizes = [ctx.get_discrete_state(i).size() for i in range(6)]
+    assert sizes == [6, 6, 3, 1, plant.num_velocities(), 12]
     assert ctx.num_continuous_states() == 0
     assert not obs.HasAnyDirectFeedthrough()
     assert obs.mass == pytest.approx(30.0 + 4 * 3.0)
@@ -237,8 +249,10 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
     """Torques made from known foot forces give h = m g + their wrench about the CoM.
 
     Quasi-static (v = 0) without the bias option; with it, moving legs and
-    tau = C v - tau_g - J^T f. The contact point sits ``offset`` below the foot frame.
+    tau = C v - tau_g - J^T f. The contact point sits ``offset`` from the foot frame
+    against the normal of a slope.
     """
+    n_W = np.array([-np.sin(0.15), 0.0, np.cos(0.15)])
     plant = build_plant()
     obs = MomentumObserver(
         plant,
@@ -262,7 +276,7 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
             continue
         foot = plant.GetFrameByName(f"{leg}_FOOT")
         X_WF = foot.CalcPoseInWorld(ctx)
-        p_FC = X_WF.rotation().inverse() @ np.array([0.0, 0.0, -offset])
+        p_FC = X_WF.rotation().inverse() @ (-offset * n_W)
         W = plant.world_frame()
         J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot, p_FC, W, W)
         f = rng.normal(0.0, 60.0, 3) + [0, 0, 120.0]
@@ -271,7 +285,7 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
         f_W.append(f)
     # The swing leg carries no force: its torques only balance its own gravity.
     u = plant.MakeActuationMatrix().T @ tau_v  # to the (shuffled) actuator order
-    mu, h, p_WG = obs.calc_momentum_and_h(x, u, stance)
+    mu, h, p_WG = obs.calc_momentum_and_h(x, u, stance, ground_normal=n_W)
     np.testing.assert_allclose(p_WG, plant.CalcCenterOfMassPositionInWorld(ctx), atol=1e-12)
     expected = wrench_about_point(p_WG, np.array(p_WC), np.array(f_W))
     expected[:3] += obs.mass * np.array([0.0, 0.0, -9.81])
@@ -283,17 +297,17 @@ def test_reconstructed_ground_reactions_enter_h(offset, bias):
     j = plant.GetJointByName("RF_KFE").velocity_start()
     tau_swing[j] = 10.0
     u2 = u + plant.MakeActuationMatrix().T @ tau_swing
-    _, h2, _ = obs.calc_momentum_and_h(x, u2, stance)
+    _, h2, _ = obs.calc_momentum_and_h(x, u2, stance, ground_normal=n_W)
     np.testing.assert_allclose(h2, h, atol=1e-8)
-    _, h4, _ = obs.calc_momentum_and_h(x, u2, np.ones(4))
+    _, h4, _ = obs.calc_momentum_and_h(x, u2, np.ones(4), ground_normal=n_W)
     assert np.abs(h4 - h).max() > 10.0
     # contact_legs="all" with the full leg dynamics: the swing leg, whose torques only
     # balance its gravity and bias at v̇ = 0, reconstructs to zero force without the flags.
     if bias:
         obs_all = MomentumObserver(plant, PARAMS, foot_contact_offset=offset)
-        _, h_all, _ = obs_all.calc_momentum_and_h(x, u, np.zeros(4))
+        _, h_all, _ = obs_all.calc_momentum_and_h(x, u, np.zeros(4), ground_normal=n_W)
         np.testing.assert_allclose(h_all, h, atol=1e-8)
-        forces, _ = obs_all.calc_foot_forces(x, u)
+        forces, _ = obs_all.calc_foot_forces(x, u, ground_normal=n_W)
         np.testing.assert_allclose(forces[1], 0.0, atol=1e-9)
         np.testing.assert_allclose(forces[[0, 2, 3]], np.array(f_W), atol=1e-8)
 
@@ -434,7 +448,10 @@ def test_internal_joint_torques_do_not_bias_estimate(options, tol):
 # ---------------------------------------------------------------------------------------
 
 
-def _guide_dog_pull(force_W, duration, *, walking=False, low_pass=False, **options):
+def _guide_dog_pull(
+    force_W, duration, *, walking=False, low_pass=False, terrain=None, start_pose=(0, 0, 0),
+    **options,
+):
     """The guide dog with a constant force at the handle grip; returns the logs (100 Hz).
 
     Standing: joint PD inside the plant (SAP), the observer reads the plant's net actuation.
@@ -447,7 +464,7 @@ def _guide_dog_pull(force_W, duration, *, walking=False, low_pass=False, **optio
     if walking:
         from guide_diagram.walking import add_walking_robot
 
-        walker = add_walking_robot(builder)
+        walker = add_walking_robot(builder, terrain, start_pose=start_pose)
         plant, model = walker.plant, walker.model
         command = builder.AddSystem(ConstantVectorSource(np.array([0.5, 0.0, 0.0])))
         builder.Connect(command.get_output_port(), walker.velocity_command)
@@ -530,14 +547,26 @@ def test_walking_guide_dog_no_force_small_bias():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("walking", [False, True])
-@pytest.mark.parametrize("force_W", [(-50.0, 0.0, 0.0), (0.0, 20.0, 0.0)])
-def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, walking):
-    """Constant 50 N pull from behind / 20 N from the side, standing and trotting at 0.5 m/s:
-    the low-passed estimate within 10 % (or 3 N) of the true force once settled."""
-    out = _guide_dog_pull(force_W, 10.0, walking=walking, low_pass=True)
-    assert out["z"].min() > 0.4
+@pytest.mark.parametrize("where", ["standing", "flat", "slope"])
+@pytest.mark.parametrize("force_W", [(0.0, 0.0, 0.0), (-50.0, 0.0, 0.0), (0.0, 20.0, 0.0)])
+def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, where):
+    """No force, a constant 50 N pull from behind and 20 N from the side; standing, trotting
+    at 0.5 m/s on flat ground and uphill on the 8.5 deg ramp: the low-passed estimate within
+    10 % (or 3 N) of the true force once settled, |mean| under 5 N without a force."""
+    if where == "standing":
+        out = _guide_dog_pull(force_W, 10.0, low_pass=True)
+    else:
+        from guide_diagram.terrain import TerrainParams
+
+        terrain = TerrainParams() if where == "slope" else None
+        start = (6.0, 0.0, 0.0) if where == "slope" else (0.0, 0.0, 0.0)
+        out = _guide_dog_pull(
+            force_W, 10.0, walking=True, low_pass=True, terrain=terrain, start_pose=start
+        )
+    assert out["z"].min() - out["z"][0] > -0.15  # did not fall
     late = out["t"] >= 7.0
     err = np.abs(out["filtered"][late] - out["w_true"][late]).max(axis=0)
     tol = max(0.1 * np.abs(force_W).max(), 3.0)
     assert err[0] < tol and err[1] < tol, err
+    if not np.any(force_W):
+        assert np.all(np.abs(out["filtered"][late, :2].mean(axis=0)) < 5.0)
