@@ -364,39 +364,40 @@ def trot_step(
         weights=np.asarray(params.wrench_weights, float),
         f_min=params.f_min,
     )
-    # --- joint torques
-    tau = np.empty(12)
-    T_sw = gait.swing_duration
-    # lean against the horizontal body force: centre of pressure behind the CoM by h F_xy / F_z
-    h_com = ks.p_WCcm[2] - plane.height(ks.p_WCcm[0], ks.p_WCcm[1])
-    lean = -params.force_lean * h_com / max(force[2], 0.2 * body.mass * GRAVITY) * force[:2]
-    for i in range(4):
-        J = ks.J_C[i]
-        if stance[i]:
-            tau_i = -J.T @ f[i]
-        else:
-            t_rem = (1.0 - progress[i]) * T_sw
-            p_f = raibert_foothold(
-                ks.p_WB,
-                yaw,
-                body.r_hip_B[i],
-                v_xy,
-                v_des,
-                wz,
-                t_rem,
-                gait.stance_duration,
-                params.raibert_kv,
-                params.max_step,
-                lean,
-            )
-            z_f = plane.height(p_f[0], p_f[1]) - params.touchdown_depth
-            p_d, v_d = swing_trajectory(
-                liftoff[i], np.array([p_f[0], p_f[1], z_f]), progress[i], T_sw,
-                params.swing_height,
-            )
-            f_sw = params.swing_kp * (p_d - ks.p_WC[i]) + params.swing_kd * (v_d - ks.v_WC[i])
-            tau_i = J.T @ f_sw
-        tau[3 * i : 3 * i + 3] = tau_i - ks.tau_g[3 * i : 3 * i + 3]
+    # --- joint torques: tau = -J_C^T F - tau_g, F the force a leg pushes the ground back with
+    F_leg = f.copy()
+    swing = np.flatnonzero(~stance)
+    if swing.size:
+        T_sw = gait.swing_duration
+        # lean against the horizontal body force: centre of pressure behind the CoM by
+        # h F_xy / F_z
+        h_com = ks.p_WCcm[2] - plane.height(ks.p_WCcm[0], ks.p_WCcm[1])
+        lean = -params.force_lean * h_com / max(force[2], 0.2 * m * GRAVITY) * force[:2]
+        p_f = raibert_foothold(
+            ks.p_WB,
+            yaw,
+            body.r_hip_B[swing],
+            v_xy,
+            v_des,
+            wz,
+            (1.0 - progress[swing]) * T_sw,
+            gait.stance_duration,
+            params.raibert_kv,
+            params.max_step,
+            lean,
+        )
+        z_f = plane.height(p_f[:, 0], p_f[:, 1]) - params.touchdown_depth
+        p_d, v_d = swing_trajectory(
+            liftoff[swing],
+            np.column_stack([p_f, z_f]),
+            progress[swing],
+            T_sw,
+            params.swing_height,
+        )
+        F_leg[swing] = -(
+            params.swing_kp * (p_d - ks.p_WC[swing]) + params.swing_kd * (v_d - ks.v_WC[swing])
+        )
+    tau = -np.einsum("kij,ki->kj", ks.J_C, F_leg).ravel() - ks.tau_g
     new_memory = TrotMemory(footholds, liftoff, stance.copy(), yaw_des, v_int)
     return tau, new_memory, f
 

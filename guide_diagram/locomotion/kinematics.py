@@ -9,6 +9,7 @@ state: an ideal estimator).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +72,8 @@ class RobotKinematics:
         self._model = model
         self._context = plant.CreateDefaultContext()
         base = plant.GetBodyByName(BASE_BODY, model)
+        self._base = base
+        self._models = [model]
         self._q_base = base.floating_positions_start()
         self._v_base = base.floating_velocities_start_in_v()
         self._feet = [plant.GetFrameByName(name, model) for name in FOOT_FRAMES]
@@ -99,36 +102,35 @@ class RobotKinematics:
 
     def compute(self, x: np.ndarray) -> KinematicState:
         """The kinematic state at the plant state ``x`` = (q, v)."""
-        plant, ctx = self._plant, self._context
+        plant, ctx, world = self._plant, self._context, self._world
         plant.SetPositionsAndVelocities(ctx, x)
         q, v = x[: self._nq], x[self._nq :]
         qb, vb = self._q_base, self._v_base
-        R_WB = rotation_from_quaternion(q[qb : qb + 4])
+        R_WB = self._base.EvalPoseInWorld(ctx).rotation().matrix()
         p_WF = np.empty((4, 3))
-        v_WC = np.empty((4, 3))
-        J_C = np.empty((4, 3, 3))
-        p_FC_W = np.array([0.0, 0.0, -FOOT_RADIUS])
+        J_all = np.empty((12, v.size))
         for i, frame in enumerate(self._feet):
             X_WF = frame.CalcPoseInWorld(ctx)
             p_WF[i] = X_WF.translation()
-            p_FC_F = X_WF.rotation().matrix().T @ p_FC_W
-            J = plant.CalcJacobianTranslationalVelocity(
-                ctx, JacobianWrtVariable.kV, frame, p_FC_F, self._world, self._world
+            # the shank-fixed point at the bottom of the sphere: R_FW (0, 0, -r)
+            p_FC_F = -FOOT_RADIUS * X_WF.rotation().matrix()[2]
+            J_all[3 * i : 3 * i + 3] = plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, frame, p_FC_F, world, world
             )
-            v_WC[i] = J @ v
-            J_C[i] = J[:, self._v_joints[3 * i : 3 * i + 3]]
-        tau_g = plant.CalcGravityGeneralizedForces(ctx)[self._v_joints]
-        p_WCcm = plant.CalcCenterOfMassPositionInWorld(ctx, [self._model])
+        J_legs = J_all[:, self._v_joints].reshape(4, 3, 4, 3)
+        J_C = J_legs[np.arange(4), :, np.arange(4), :]  # each leg's own 3 x 3 block
+        p_WC = p_WF.copy()
+        p_WC[:, 2] -= FOOT_RADIUS
         return KinematicState(
             R_WB=R_WB,
             p_WB=q[qb + 4 : qb + 7].copy(),
             w_WB=v[vb : vb + 3].copy(),
             v_WB=v[vb + 3 : vb + 6].copy(),
-            yaw=float(np.arctan2(R_WB[1, 0], R_WB[0, 0])),
-            p_WCcm=p_WCcm,
+            yaw=math.atan2(R_WB[1, 0], R_WB[0, 0]),
+            p_WCcm=plant.CalcCenterOfMassPositionInWorld(ctx, self._models),
             p_WF=p_WF,
-            p_WC=p_WF + p_FC_W,
-            v_WC=v_WC,
+            p_WC=p_WC,
+            v_WC=(J_all @ v).reshape(4, 3),
             J_C=J_C,
-            tau_g=tau_g,
+            tau_g=plant.CalcGravityGeneralizedForces(ctx)[self._v_joints],
         )

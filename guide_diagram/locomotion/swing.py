@@ -48,7 +48,7 @@ def raibert_foothold(
     v_W: np.ndarray,
     v_des_W: np.ndarray,
     yaw_rate_des: float,
-    t_remaining: float,
+    t_remaining: float | np.ndarray,
     stance_duration: float,
     k_v: float,
     max_step: float = 0.2,
@@ -56,14 +56,17 @@ def raibert_foothold(
 ) -> np.ndarray:
     """Horizontal foothold (x, y) in F_W (m) by the formula of the module docstring.
 
+    Vectorised over legs: ``r_hip_B`` may be n x 2 with ``t_remaining`` n values, and the
+    result is then n x 2.
+
     Args:
         p_WB: base position (at least x, y) in F_W.
         yaw: base yaw (rad).
-        r_hip_B: nominal foot position under the hip in F_B (at least x, y).
+        r_hip_B: nominal foot position under the hip in F_B (x, y), or n x 2.
         v_W: measured horizontal base velocity in F_W (m/s).
         v_des_W: commanded horizontal base velocity in F_W (m/s).
         yaw_rate_des: commanded yaw rate (rad/s).
-        t_remaining: swing time left (s).
+        t_remaining: swing time left (s), one per leg.
         stance_duration: T_st (s).
         k_v: velocity feedback gain (s).
         max_step: largest distance of the foothold from the predicted hip (m).
@@ -72,42 +75,46 @@ def raibert_foothold(
     """
     v_W = np.asarray(v_W, float)[:2]
     v_des_W = np.asarray(v_des_W, float)[:2]
-    a = yaw + yaw_rate_des * t_remaining
-    c, s = math.cos(a), math.sin(a)
+    t = np.asarray(t_remaining, float)
+    a = yaw + yaw_rate_des * t
+    c, s = np.cos(a), np.sin(a)
     r = np.asarray(r_hip_B, float)
-    p_hip = np.asarray(p_WB, float)[:2] + v_des_W * t_remaining
-    p_hip = p_hip + np.array([c * r[0] - s * r[1], s * r[0] + c * r[1]])
+    rx, ry = r[..., 0], r[..., 1]
+    p_hip = np.asarray(p_WB, float)[:2] + v_des_W * t[..., None]
+    p_hip += np.stack([c * rx - s * ry, s * rx + c * ry], axis=-1)
+    # the step is the same for every leg
     step = 0.5 * stance_duration * v_W + k_v * (v_W - v_des_W)
     if offset is not None:
         step = step + np.asarray(offset, float)[:2]
-    norm = float(np.hypot(step[0], step[1]))
+    norm = math.hypot(step[0], step[1])
     if norm > max_step:
         step *= max_step / norm
     return p_hip + step
 
 
 def swing_trajectory(
-    p0: np.ndarray, pf: np.ndarray, s: float, duration: float, height: float
+    p0: np.ndarray, pf: np.ndarray, s: float | np.ndarray, duration: float, height: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Swing-foot position and velocity (F_W) at swing progress ``s`` in [0, 1].
 
+    Vectorised over legs: ``p0`` and ``pf`` may be n x 3 with ``s`` n values.
+
     Args:
-        p0: lift-off point (3).
-        pf: foothold (3).
+        p0: lift-off point (3, or n x 3).
+        pf: foothold (3, or n x 3).
         s: swing progress (clipped to [0, 1]).
         duration: swing duration (s), > 0.
         height: apex height of the bump above the straight line (m).
     """
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
-    s = min(max(s, 0.0), 1.0)
+    s = np.clip(np.asarray(s, float), 0.0, 1.0)[..., None]
     sigma = s * s * (3.0 - 2.0 * s)
     dsigma = 6.0 * s * (1.0 - s)
-    bump = 16.0 * height * s * s * (1.0 - s) ** 2
-    dbump = 32.0 * height * s * (1.0 - s) * (1.0 - 2.0 * s)
-    d = np.asarray(pf, float) - np.asarray(p0, float)
-    p = np.asarray(p0, float) + sigma * d
+    p0 = np.asarray(p0, float)
+    d = np.asarray(pf, float) - p0
+    p = p0 + sigma * d
     v = dsigma * d / duration
-    p[2] += bump
-    v[2] += dbump / duration
+    p[..., 2:] += 16.0 * height * s * s * (1.0 - s) ** 2
+    v[..., 2:] += 32.0 * height * s * (1.0 - s) * (1.0 - 2.0 * s) / duration
     return p, v
