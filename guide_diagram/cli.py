@@ -21,21 +21,43 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         overrides.extend(args.set)
     scenario = load_scenario(args.scenario, overrides="\n".join(overrides) or None)
     out = Path(args.out or Path("out") / scenario.name)
-    _, summary = run(scenario, duration=args.duration, out_dir=out)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        print(f"Meshcat: {meshcat.web_url()}")
+    _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
+                     record=args.record)
     print(json.dumps(summary, indent=2, sort_keys=True))
     print(f"wrote {out}/log.npz, {out}/summary.json and figures")
+    if args.record:
+        print(f"wrote {args.record}")
     return 1 if summary.get("fell") else 0
 
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
     from guide_diagram.study import write_analysis
 
-    result = write_analysis(args.data, args.out)
+    result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
         row = ", ".join(f"{f}: p={v['p']:.4f}" for f, v in factors.items())
         print(f"{metric}: {row}")
     print(f"wrote {args.out}/friedman.json, tables.md, boxplots.png")
     return 0
+
+
+def _cmd_study_run(args: argparse.Namespace) -> int:
+    from guide_diagram.study_run import run_study
+
+    result = run_study(
+        args.out, design=args.design, participants=args.participants, seed=args.seed,
+        workers=args.workers, dask_address=args.dask, locomotion=args.locomotion,
+        duration=args.duration,
+    )
+    print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
+          f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
+    return 1 if result.failed else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -62,7 +84,22 @@ def build_parser() -> argparse.ArgumentParser:
     analyze = study_sub.add_parser("analyze", help="Friedman analysis of study data")
     analyze.add_argument("data", help="CSV: subject,test,control,...,interaction")
     analyze.add_argument("--out", required=True)
+    analyze.add_argument("--drop-incomplete", action="store_true",
+                         help="leave out subjects with a missing test or value (failed trials)")
     analyze.set_defaults(func=_cmd_study_analyze)
+    srun = study_sub.add_parser("run", help="simulate every (participant, test) trial")
+    srun.add_argument("--design", choices=("l9", "full"), default="l9")
+    srun.add_argument("--participants", type=int, default=15)
+    srun.add_argument("--seed", type=int, default=0)
+    srun.add_argument("--workers", type=int, default=None,
+                      help="local worker processes (default: one per core)")
+    srun.add_argument("--dask", default=None, metavar="ADDRESS",
+                      help="run the trials on this dask.distributed scheduler")
+    srun.add_argument("--locomotion", choices=("trot", "ideal"), default="trot")
+    srun.add_argument("--duration", type=float, default=None,
+                      help="simulated seconds per trial (default: until the path is done)")
+    srun.add_argument("--out", required=True, help="DIR for trials.csv and study.json")
+    srun.set_defaults(func=_cmd_study_run)
     return parser
 
 

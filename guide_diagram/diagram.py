@@ -22,6 +22,13 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
 import numpy as np
+from pydrake.geometry import (
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    SceneGraph,
+)
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, OutputPort
 from pydrake.systems.primitives import (
@@ -106,6 +113,7 @@ class _Body:
     camera: object | None = None
     walking: object | None = None
     logs: dict[str, OutputPort] = field(default_factory=dict)
+    scene_graph: SceneGraph | None = None
 
 
 def _add_user_and_scripted_force(
@@ -125,7 +133,9 @@ def _add_user_and_scripted_force(
     return user_force, scripted.GetOutputPort("wrench"), logs
 
 
-def _add_ideal_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
+def _add_ideal_body(
+    builder: DiagramBuilder, scenario: Scenario, command: OutputPort, visualize: bool = False
+) -> _Body:
     """IdealBase following u exactly; the admittance sees the low-passed applied wrench."""
     base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
     builder.Connect(command, base.GetInputPort("velocity_command"))
@@ -148,17 +158,19 @@ def _add_ideal_body(builder: DiagramBuilder, scenario: Scenario, command: Output
         DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
     )
     builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
-    camera = None
-    if scenario.slope_source == "camera":
+    camera = scene = None
+    if scenario.slope_source == "camera" or visualize:
         scene = add_kinematic_scene(builder, scenario.terrain)
         builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
+    if scenario.slope_source == "camera":
         camera = add_depth_camera_on_frame(
             builder, scene.plant, scene.scene_graph,
             scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
         )
     return _Body(robot_pose, base.GetOutputPort("base_velocity"),
                  low_pass.GetOutputPort("filtered"), applied.get_output_port(),
-                 camera=camera, logs=logs)
+                 camera=camera, logs=logs,
+                 scene_graph=scene.scene_graph if scene is not None else None)
 
 
 def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
@@ -213,13 +225,30 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     logs["stance"] = walking.stance
     return _Body(robot_pose, base_state.GetOutputPort("base_velocity"),
                  low_pass.GetOutputPort("filtered"), grip.GetOutputPort("wrench"),
-                 camera=camera, walking=walking, logs=logs)
+                 camera=camera, walking=walking, logs=logs, scene_graph=walking.scene_graph)
 
 
-def build_guide_diagram(scenario: Scenario, with_loggers: bool = True) -> GuideDiagram:
+def _add_visualization(
+    builder: DiagramBuilder, scene_graph: SceneGraph, meshcat: Meshcat, scenario: Scenario,
+    path: Path,
+) -> None:
+    """Meshcat: the scene (illustration geometry) and the reference path drawn on the ground."""
+    MeshcatVisualizer.AddToBuilder(
+        builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1.0 / 30.0)
+    )
+    s = np.linspace(0.0, path.length, max(50, int(path.length * 10)))
+    xy = np.array([path.pose_at(si)[:2] for si in s])
+    z = np.asarray(terrain.height_at(scenario.terrain, xy[:, 0], xy[:, 1])) + 0.02
+    meshcat.SetLine("path", np.vstack([xy.T, z]), line_width=3.0, rgba=Rgba(0.1, 0.4, 0.9, 1.0))
+
+
+def build_guide_diagram(
+    scenario: Scenario, with_loggers: bool = True, meshcat: Meshcat | None = None
+) -> GuideDiagram:
     """Wire the closed loop of DESIGN.md for ``scenario`` (validated first).
 
-    ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram).
+    ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram);
+    ``meshcat`` adds a MeshcatVisualizer (30 Hz) and draws the path.
     """
     scenario.validate()
     adm = resolve_admittance(scenario)
@@ -238,9 +267,11 @@ def build_guide_diagram(scenario: Scenario, with_loggers: bool = True) -> GuideD
     )
     command = admittance.GetOutputPort("velocity_command")
     if scenario.locomotion == "ideal":
-        body = _add_ideal_body(builder, scenario, command)
+        body = _add_ideal_body(builder, scenario, command, visualize=meshcat is not None)
     else:
         body = _add_trot_body(builder, scenario, command)
+    if meshcat is not None:
+        _add_visualization(builder, body.scene_graph, meshcat, scenario, path)
     robot_pose = body.robot_pose
     extra_logs = dict(body.logs)
 
@@ -372,11 +403,14 @@ def run(
     scenario: Scenario,
     duration: float | None = None,
     out_dir: str | FilePath | None = None,
-    meshcat=None,
+    meshcat: Meshcat | None = None,
+    record: str | FilePath | None = None,
 ) -> tuple[dict[str, np.ndarray], dict]:
     """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
 
-    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures.
+    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures;
+    ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation
+    (a Meshcat is created for it if none is given).
     """
     from guide_diagram.metrics import summarize
 
@@ -385,14 +419,23 @@ def run(
         raise ValueError(f"duration must be > 0 (got {duration})")
     if scenario.walk_command:
         return _run_walk(scenario, duration, out_dir)
-    built = build_guide_diagram(scenario)
+    if record is not None and meshcat is None:
+        meshcat = Meshcat()
+    built = build_guide_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
     end_reason = _add_monitor(simulator, built)
     simulator.Initialize()
+    if record is not None:
+        meshcat.StartRecording(set_visualizations_while_recording=False)
     start = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall_time_s = time.perf_counter() - start
+    if record is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        FilePath(record).parent.mkdir(parents=True, exist_ok=True)
+        FilePath(record).write_text(meshcat.StaticHtml())
     logs = _collect_logs(built, simulator.get_context())
     logs["fell"] = np.array(end_reason.get("reason") == "fell")
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
@@ -435,7 +478,7 @@ def simulate(
     scenario: Scenario,
     duration: float | None = None,
     out_dir: str | FilePath | None = None,
-    meshcat=None,
+    meshcat: Meshcat | None = None,
 ) -> dict[str, np.ndarray]:
     """Run ``scenario`` and return the logs of ``log.npz`` as a dict (see :func:`run`)."""
     logs, _ = run(scenario, duration=duration, out_dir=out_dir, meshcat=meshcat)
