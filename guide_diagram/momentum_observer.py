@@ -51,8 +51,8 @@ Fink et al. 2020, who use the full dynamics; on hardware that difference needs t
 velocity of a state estimator), and sums over every leg (``"all"``): a leg in the air then
 reconstructs to :math:`f_i \\approx 0` by itself, so the schedule is not needed and early
 contacts and their impacts are counted. Measured: bias -0.4 N, ripple 0.02 N, a 20 N side
-pull reads 19.9 N, a 50 N pull from behind 50.3 N. The ``stance`` input is then unused
-(kept for the paper's mode and the port contract).
+pull reads 19.9 N, a 50 N pull from behind 50.3 N. The ``stance`` flags then only say which
+footholds to remember for the ground normal (below).
 
 The contact point of a foot is taken ``foot_contact_offset`` metres from the origin of the
 foot frame ``{leg}_FOOT`` against the ground normal (0 when the frame is already at the sole;
@@ -114,7 +114,6 @@ from pydrake.systems.framework import Context, DiscreteValues, EventStatus, Leaf
 from pydrake.systems.primitives import LinearSystem
 
 from guide_diagram.config import ObserverParams
-from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.robot import FOOT_RADIUS
 
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
@@ -259,20 +258,36 @@ def planar_wrench_in_heading_frame(
     )
 
 
-def ground_normal_from_footholds(footholds: np.ndarray) -> np.ndarray:
-    """Upward unit normal of the least-squares plane through the footholds (n×3, F_W).
+def ground_normal_from_footholds(footholds: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+    """Upward unit normal of the least-squares plane z = a + b x + c y through the footholds
+    (n×3, F_W): :math:`n \\propto (-b, -c, 1)`.
 
     The footholds are the foot-frame origins (sphere centres) of the last stance of each
     foot, so the plane is parallel to the ground the robot stands on. Fewer than three or
-    collinear footholds give z_W.
+    collinear footholds give z_W. Scalar arithmetic (a few µs for four points).
     """
-    P = np.asarray(footholds, dtype=float)
-    if len(P) < 3:
+    P = footholds.tolist() if isinstance(footholds, np.ndarray) else list(footholds)
+    n = len(P)
+    if n < 3:
         return _Z_W.copy()
-    try:
-        return fit_ground_plane(P).normal
-    except ValueError:
+    x0 = sum(p[0] for p in P) / n
+    y0 = sum(p[1] for p in P) / n
+    z0 = sum(p[2] for p in P) / n
+    sxx = syy = sxy = sxz = syz = 0.0
+    for x, y, z in P:
+        dx, dy, dz = x - x0, y - y0, z - z0
+        sxx += dx * dx
+        syy += dy * dy
+        sxy += dx * dy
+        sxz += dx * dz
+        syz += dy * dz
+    det = sxx * syy - sxy * sxy
+    if det < 1e-10:
         return _Z_W.copy()
+    b = (syy * sxz - sxy * syz) / det
+    c = (sxx * syz - sxy * sxz) / det
+    k = 1.0 / math.sqrt(1.0 + b * b + c * c)
+    return np.array([-b * k, -c * k, k])
 
 
 def yaw_of_rotation(R_WB: np.ndarray) -> float:
@@ -616,21 +631,21 @@ class MomentumObserver(LeafSystem):
             vdot = (v - v_prev) / self._period
         if first:  # the robot starts standing: every foot is a foothold
             self._plant.SetPositionsAndVelocities(self._plant_context, x)
-            footholds = np.array(
-                [f.CalcPoseInWorld(self._plant_context).translation() for f in self._feet]
-            ).reshape(-1, 3)
+            footholds = [
+                f.CalcPoseInWorld(self._plant_context).translation().tolist()
+                for f in self._feet
+            ]
         else:
-            footholds = np.array(
-                context.get_discrete_state(self._foothold_index).get_value()
-            ).reshape(-1, 3)
+            flat = context.get_discrete_state(self._foothold_index).get_value().tolist()
+            footholds = [flat[3 * i : 3 * i + 3] for i in range(len(self._feet))]
         n_W = ground_normal_from_footholds(footholds)
         mu, h, p_WG, legs, origins = self._momentum_and_h(x, u, stance, vdot, n_W)
         # Footholds: the foot-frame origins of the legs the schedule has in stance.
-        stance_flags = np.asarray(stance)
+        stance_flags = stance.tolist()
         for i, p in zip(legs.tolist(), origins, strict=True):
             if stance_flags[i] > 0.5:
                 footholds[i] = p
-        discrete_state.set_value(self._foothold_index, footholds.ravel())
+        discrete_state.set_value(self._foothold_index, np.ravel(footholds))
         if first:
             rho = mu - self._period * h  # rho_0 = mu(0), so w_0 = 0
             discrete_state.set_value(self._init_index, np.ones(1))
