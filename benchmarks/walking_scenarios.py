@@ -1,6 +1,7 @@
 """Runs the issue-3 walking scenarios and prints their summaries as JSON.
 
-Usage: ``.venv/bin/python benchmarks/walking_scenarios.py [DURATION_S] [OUT.json] [NAME ...]``
+Usage: ``.venv/bin/python benchmarks/walking_scenarios.py [--duration S] [--period S]
+[--out OUT.json] [NAME ...]``
 
 Scenarios (0.5 m/s forward): ``walk-flat``, ``walk-uphill`` (start on the flat before the
 8.5 deg slope of the playground), ``walk-downhill`` (start on the plateau before the down
@@ -9,9 +10,10 @@ slope), ``walk-turn`` (yaw rate 0.25 rad/s: a 2 m radius), ``pull-behind`` and
 left, on flat ground).
 """
 
+import argparse
 import json
-import sys
 
+from guide_diagram.locomotion.controller import TrotParams
 from guide_diagram.terrain import TerrainParams
 from guide_diagram.walking import simulate_walk
 
@@ -26,8 +28,9 @@ SCENARIOS = {
 }
 
 
-def run(name: str, duration: float) -> dict:
+def run(name: str, duration: float, period: float = 0.002) -> dict:
     kwargs = dict(SCENARIOS[name])
+    kwargs["params"] = TrotParams(period=period)
     kwargs.setdefault("command", (SPEED, 0.0, 0.0))
     if kwargs.get("terrain") == "playground":
         kwargs["terrain"] = TerrainParams(layout="playground")
@@ -36,14 +39,21 @@ def run(name: str, duration: float) -> dict:
 
 
 def main() -> None:
-    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
-    names = sys.argv[3:] or list(SCENARIOS)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help=f"scenarios (default all): {list(SCENARIOS)}")
+    parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--period", type=float, default=0.002, help="controller tick (s)")
+    parser.add_argument("--out", help="JSON file for the summaries")
+    args = parser.parse_args()
+    unknown = [n for n in args.names if n not in SCENARIOS]
+    if unknown:
+        parser.error(f"unknown scenarios {unknown}; choose from {list(SCENARIOS)}")
     results = {}
-    for name in names:
-        results[name] = run(name, duration)
+    for name in args.names or list(SCENARIOS):
+        results[name] = run(name, args.duration, args.period)
         print(name, json.dumps(results[name]), flush=True)
-    if len(sys.argv) > 2:
-        with open(sys.argv[2], "w") as f:
+    if args.out:
+        with open(args.out, "w") as f:
             json.dump(results, f, indent=2)
 
 

@@ -41,6 +41,18 @@ generalised forces of the leg joints, so the leg's own weight is compensated as 
 **Swing legs.** Raibert foothold and a smooth swing trajectory (:mod:`.swing`) tracked by a
 Cartesian PD, :math:`\tau_{leg} = J_C^T (K_p (p_d - p) + K_d (v_d - v)) - \tau_g`.
 
+**Slopes.** The feet find the ground through the leg state alone: the plane through the
+last stance contact points sets the height target, the swing targets (a little below the
+estimated ground, so that a late touchdown still presses in; a foot scheduled to stance
+before it touches is pushed down by its stance force) and the friction pyramids' normal.
+The body follows half of the estimated inclination (``pitch_follow = 0.5``): a level torso
+would leave the hind legs near full extension on 8.5 deg, a fully pitched one shifts the CoM
+towards the downhill feet; half keeps both margins.
+
+**Rate.** 500 Hz (``period = 0.002``), the torques held between ticks. The controller costs
+about as much CPU as the SAP plant at 1 ms; ``period = 0.004`` (250 Hz) walks the same
+scenarios within the same targets at nearly twice the speed (see the issue-3 report).
+
 **Near-zero command.** The gait never stops: with u = 0 the robot trots in place (the
 footholds are under the hips). This keeps one behaviour for every command, so the
 admittance sees the same closed-loop dynamics when the user stops and restarts, at the
