@@ -48,11 +48,18 @@ the schedule says so, with an impact that the leg's inertia absorbs and the moto
 see. The default therefore keeps the full leg rows (``"full"``): :math:`M_i \\dot v + C_i v`
 with :math:`\\dot v` the backward difference of the velocities between ticks (as in
 Fink et al. 2020, who use the full dynamics; on hardware that difference needs the filtered
-velocity of a state estimator), and sums over every leg (``"all"``): a leg in the air then
-reconstructs to :math:`f_i \\approx 0` by itself, so the schedule is not needed and early
-contacts and their impacts are counted. Measured: bias -0.4 N, ripple 0.02 N, a 20 N side
-pull reads 19.9 N, a 50 N pull from behind 50.3 N. The ``stance`` flags then only say which
-footholds to remember for the ground normal (below).
+velocity of a state estimator). A leg in the air then reconstructs to :math:`f_i \\approx 0`
+by itself, so early contacts and their impacts can be counted: ``"all"`` sums every leg;
+the default ``"fused"`` sums the stance legs of the schedule plus any swing leg whose force
+pushes on the ground by more than ``contact_force_min`` (10 N) with a regular Jacobian,
+which rejects the garbage of a straight swing leg. Measured (``"fused"``, trot at 0.5 m/s):
+bias -0.5 N, ripple 0.09 N (std), a 20 N side pull reads 19.9 N, a 50 N pull from behind
+50.3 N; uphill on the 8.5° ramp -0.3 N, 19.97 N and 50.1 N.
+
+*Joint stops.* A leg with a joint within ``joint_limit_margin`` (0.02 rad) of a position
+limit is left out: the stop carries load that the commanded torques do not show (in the
+closed loop the knee reaches its -0.05 rad stop at lift-off, and counting that leg gave a
+spurious 80 N spike; leaving it out, 16 N raw and 3 N after the low-pass).
 
 The contact point of a foot is taken ``foot_contact_offset`` metres from the origin of the
 foot frame ``{leg}_FOOT`` against the ground normal (0 when the frame is already at the sole;
@@ -374,14 +381,22 @@ class MomentumObserver(LeafSystem):
         base_body: name of the floating base body (F_B).
         legs: leg prefixes in the order of the ``stance`` flags; joints ``{leg}_{joint}`` for
             ``joint_names``, foot frames ``{leg}_FOOT``. Empty: a free body, h = m g only.
-        foot_contact_offset: contact point below the foot frame origin along -z_W [m];
-            default the guide dog's foot-sphere radius (``{leg}_FOOT`` is at its centre).
+        foot_contact_offset: distance of the contact point from the foot frame origin,
+            against the ground normal [m]; default the guide dog's foot-sphere radius
+            (``{leg}_FOOT`` is at its centre).
         leg_dynamics: ``"gravity"`` (quasi-static legs: gravity only) or ``"full"`` (also
             the legs' inertial and Coriolis torques M_i v̇ + C_i v, v̇ by the backward
             difference of the velocities between ticks).
-        contact_legs: ``"stance"`` (the legs the ``stance`` flags name) or ``"all"`` (every
+        contact_legs: ``"stance"`` (the legs the ``stance`` flags name), ``"all"`` (every
             leg; with ``"full"`` dynamics a leg in the air reconstructs to f ≈ 0, so early
-            touch-downs and their impacts are caught).
+            touch-downs and their impacts are caught) or ``"fused"`` (default: the stance
+            legs, plus a swing leg whose reconstructed force pushes on the ground by more
+            than ``contact_force_min`` along the normal and whose Jacobian is regular).
+        contact_force_min: normal-force threshold of ``"fused"`` [N].
+        joint_limit_margin: a leg with a joint closer than this to a position limit is left
+            out of h [rad] (the stop's torque is not in the commanded torques, so its
+            reconstructed force is wrong; seen at lift-off with the knee at its -0.05 rad
+            stop). Joints without limits are never excluded.
         model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
             default the instance of ``base_body``.
     """
@@ -397,7 +412,9 @@ class MomentumObserver(LeafSystem):
         joint_names: Sequence[str] = LEG_JOINTS,
         foot_contact_offset: float = FOOT_RADIUS,
         leg_dynamics: str = "full",
-        contact_legs: str = "all",
+        contact_legs: str = "fused",
+        contact_force_min: float = 10.0,
+        joint_limit_margin: float = 0.02,
         model_instances: Sequence[ModelInstanceIndex] | None = None,
     ) -> None:
         super().__init__()
@@ -416,10 +433,15 @@ class MomentumObserver(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         if leg_dynamics not in ("gravity", "full"):
             raise ValueError(f"leg_dynamics must be 'gravity' or 'full' (got {leg_dynamics!r})")
-        if contact_legs not in ("stance", "all"):
-            raise ValueError(f"contact_legs must be 'stance' or 'all' (got {contact_legs!r})")
+        if contact_legs not in ("stance", "fused", "all"):
+            raise ValueError(
+                f"contact_legs must be 'stance', 'fused' or 'all' (got {contact_legs!r})"
+            )
+        if not contact_force_min >= 0:
+            raise ValueError(f"contact_force_min must be >= 0 (got {contact_force_min})")
+        self._contact_legs = contact_legs
+        self._contact_force_min = float(contact_force_min)
         self._full_dynamics = leg_dynamics == "full"
-        self._all_legs = contact_legs == "all"
         self._base = plant.GetBodyByName(base_body)
         if model_instances is None:
             model_instances = [self._base.model_instance()]
@@ -438,6 +460,9 @@ class MomentumObserver(LeafSystem):
         self._feet = []
         v_idx = np.zeros((len(self._legs), len(joint_names)), dtype=int)
         u_idx = np.zeros_like(v_idx)
+        q_idx = np.zeros_like(v_idx)
+        q_lo = np.zeros(v_idx.shape)
+        q_hi = np.zeros(v_idx.shape)
         for i, leg in enumerate(self._legs):
             self._feet.append(plant.GetFrameByName(f"{leg}_FOOT"))
             for j, jn in enumerate(joint_names):
@@ -445,6 +470,9 @@ class MomentumObserver(LeafSystem):
                 if joint.num_velocities() != 1:
                     raise ValueError(f"joint {leg}_{jn} must have one velocity")
                 v_idx[i, j] = joint.velocity_start()
+                q_idx[i, j] = joint.position_start()
+                q_lo[i, j] = joint.position_lower_limits()[0]
+                q_hi[i, j] = joint.position_upper_limits()[0]
                 cols = np.flatnonzero(B[v_idx[i, j]])
                 if cols.size != 1:
                     raise ValueError(f"joint {leg}_{jn} must have exactly one actuator")
@@ -452,6 +480,13 @@ class MomentumObserver(LeafSystem):
         self._v_idx = v_idx
         self._u_idx = u_idx
         self._every_leg = np.arange(len(self._legs))
+        # A leg whose joint is within joint_limit_margin of a position limit: the mechanical
+        # stop carries load that the commanded torques do not show.
+        if not joint_limit_margin >= 0:
+            raise ValueError(f"joint_limit_margin must be >= 0 (got {joint_limit_margin})")
+        self._q_idx = q_idx
+        self._q_lo = (q_lo + joint_limit_margin).tolist()
+        self._q_hi = (q_hi - joint_limit_margin).tolist()
         self._nq = plant.num_positions()
         # Column selection of each leg's Jacobian block: a slice when its speeds are adjacent.
         self._v_slice = [
@@ -518,14 +553,17 @@ class MomentumObserver(LeafSystem):
         plant, ctx = self._plant, self._plant_context
         plant.SetPositionsAndVelocities(ctx, x)
         legs = np.arange(len(self._legs)) if legs is None else np.asarray(legs, dtype=int)
-        forces, points, _ = self._foot_forces(u, legs, vdot, np.asarray(ground_normal, float))
+        forces, points, _, _ = self._foot_forces(
+            u, legs, vdot, np.asarray(ground_normal, float)
+        )
         return np.array(forces).reshape(-1, 3), np.array(points).reshape(-1, 3)
 
     def _foot_forces(
         self, u: np.ndarray, legs: np.ndarray, vdot: np.ndarray | None, n_W: np.ndarray
-    ) -> tuple[list, list, list]:
-        """Per-leg forces, contact points and foot-frame origins as lists of 3-lists
-        (context already set); ``n_W`` the upward unit ground normal."""
+    ) -> tuple[list, list, list, list]:
+        """Per-leg forces, contact points and foot-frame origins as lists of 3-lists, and
+        whether each leg's Jacobian was regular (context already set); ``n_W`` the upward
+        unit ground normal."""
         plant, ctx = self._plant, self._plant_context
         rows = self._v_idx[legs].ravel()  # velocity indices of the legs' joints
         tau = -plant.CalcGravityGeneralizedForces(ctx)
@@ -537,7 +575,7 @@ class MomentumObserver(LeafSystem):
         b_flat = b_flat.tolist()
         ox, oy, oz = (-self._offset * n_W).tolist()  # contact point from the foot origin, F_W
         p_FC_row = -self._offset * n_W
-        forces, points, origins = [], [], []
+        forces, points, origins, regular = [], [], [], []
         for n, i in enumerate(legs.tolist()):
             b = b_flat[3 * n : 3 * n + 3]
             foot = self._feet[i]
@@ -548,13 +586,14 @@ class MomentumObserver(LeafSystem):
                 ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
             )[:, self._v_slice[i]]
             f = _solve_transposed_3x3(J.tolist(), b)
+            regular.append(f is not None)
             if f is None:  # near-singular leg: damped least squares
                 f = foot_force_from_torques(J, -np.asarray(b), np.zeros(3)).tolist()
             cx, cy, cz = X_WF.translation().tolist()
             forces.append(f)
             points.append([cx + ox, cy + oy, cz + oz])
             origins.append([cx, cy, cz])
-        return forces, points, origins
+        return forces, points, origins, regular
 
     def calc_momentum_and_h(
         self,
@@ -586,16 +625,31 @@ class MomentumObserver(LeafSystem):
         mu[:3] = L.translational()
         mu[3:] = L.rotational()
         h = self._h_gravity.copy()
-        if self._all_legs:
-            legs = self._every_leg
+        flags = np.asarray(stance)[: len(self._legs)] > 0.5
+        if self._contact_legs == "stance":
+            legs = np.flatnonzero(flags)
         else:
-            legs = np.flatnonzero(np.asarray(stance)[: len(self._legs)] > 0.5)
+            legs = self._every_leg
         if legs.size == 0:
             return mu, h, p_WG, legs, []
-        forces, points, origins = self._foot_forces(u, legs, vdot, n_W)
+        forces, points, origins, regular = self._foot_forces(u, legs, vdot, n_W)
+        q = x[: self._nq]
         gx, gy, gz = p_WG.tolist()
+        nx, ny, nz = n_W.tolist()
+        f_min = self._contact_force_min
         fx = fy = fz = tx = ty = tz = 0.0
-        for (f0, f1, f2), (cx, cy, cz) in zip(forces, points, strict=True):
+        for i, (f0, f1, f2), (cx, cy, cz), ok in zip(
+            legs.tolist(), forces, points, regular, strict=True
+        ):
+            q_leg = q[self._q_idx[i]].tolist()
+            lo, hi = self._q_lo[i], self._q_hi[i]
+            if any(a < b or a > c for a, b, c in zip(q_leg, lo, hi, strict=True)):
+                continue  # at a joint stop: the leg's force is unobservable from torques
+            if self._contact_legs == "fused" and not flags[i]:
+                # A swing leg counts only when it pushes on the ground (early touch-down);
+                # a straight (singular) swing leg or a pull is joint-limit or model error.
+                if not ok or f0 * nx + f1 * ny + f2 * nz < f_min:
+                    continue
             rx, ry, rz = cx - gx, cy - gy, cz - gz
             fx += f0
             fy += f1

@@ -570,3 +570,25 @@ def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, where):
     assert err[0] < tol and err[1] < tol, err
     if not np.any(force_W):
         assert np.all(np.abs(out["filtered"][late, :2].mean(axis=0)) < 5.0)
+
+
+def test_leg_at_joint_stop_is_left_out():
+    """A leg with a joint at its position limit (knee straight at -0.05 rad) is not counted:
+    the stop's torque is not in the commanded torques."""
+    from guide_diagram import robot
+
+    plant = MultibodyPlant(DT)
+    robot.add_guide_dog(plant)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    u = np.random.default_rng(5).normal(0.0, 10.0, 12)
+    obs = MomentumObserver(plant, PARAMS, contact_legs="stance")
+    x = plant.GetPositionsAndVelocities(ctx)
+    _, h_ref, _ = obs.calc_momentum_and_h(x, u, np.array([0.0, 1.0, 1.0, 1.0]))
+    _, h_all, _ = obs.calc_momentum_and_h(x, u, np.ones(4))
+    assert np.abs(h_all - h_ref).max() > 1.0  # LF counts while its knee is bent
+    plant.GetJointByName("LF_KFE").set_angle(ctx, -0.06)  # beyond the stop - margin
+    x = plant.GetPositionsAndVelocities(ctx)
+    _, h_ref, _ = obs.calc_momentum_and_h(x, u, np.array([0.0, 1.0, 1.0, 1.0]))
+    _, h_stop, _ = obs.calc_momentum_and_h(x, u, np.ones(4))
+    np.testing.assert_allclose(h_stop, h_ref, atol=1e-9)
