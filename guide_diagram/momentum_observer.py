@@ -52,9 +52,10 @@ velocity of a state estimator). A leg in the air then reconstructs to :math:`f_i
 by itself, so early contacts and their impacts can be counted: ``"all"`` sums every leg;
 the default ``"fused"`` sums the stance legs of the schedule plus any swing leg whose force
 pushes on the ground by more than ``contact_force_min`` (10 N) with a regular Jacobian,
-which rejects the garbage of a straight swing leg. Measured (``"fused"``, trot at 0.5 m/s):
-bias -0.5 N, ripple 0.09 N (std), a 20 N side pull reads 19.9 N, a 50 N pull from behind
-50.3 N; uphill on the 8.5° ramp -0.3 N, 19.97 N and 50.1 N.
+which rejects the garbage of a straight swing leg. Measured (``"fused"``, trot at 0.5 m/s,
+low-passed, 7-10 s): bias -0.5 N in f_x, raw ripple <= 0.1 N (std), a 20 N side pull reads
+19.93 N, a 50 N pull from behind 50.41 N; uphill on the 8.5° ramp -0.6 N, 19.94 N and
+50.47 N; standing 19.90 N and 49.77 N.
 
 *Joint stops.* A leg with a joint within ``joint_limit_margin`` (0.02 rad) of a position
 limit is left out: the stop carries load that the commanded torques do not show (in the
