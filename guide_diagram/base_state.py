@@ -72,7 +72,8 @@ class PlantGrip(LeafSystem):
         - grip_state
         - wrench
 
-    ``grip_state`` = (x, y, v_x, v_y) of the grip point in F_W (for the simulated user);
+    ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip point in F_W (for the simulated
+    user; yaw is the handle's heading);
     ``wrench`` = the grip force (F_W) as (f_x, f_y, tau_z) at O_B in the heading frame,
     tau_z about the vertical through O_B: the ground truth ``w_true`` the estimate is
     compared with (logs only).
@@ -89,7 +90,7 @@ class PlantGrip(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._force_port = self.DeclareVectorInputPort("grip_force", 3)
         self.DeclareVectorOutputPort(
-            "grip_state", 4, self._calc_grip_state,
+            "grip_state", 5, self._calc_grip_state,
             prerequisites_of_calc={self._state_port.ticket()},
         )
         self.DeclareVectorOutputPort(
@@ -105,7 +106,8 @@ class PlantGrip(LeafSystem):
         X_WG = self._grip.CalcPoseInWorld(self._plant_context)
         V_WG = self._grip.CalcSpatialVelocityInWorld(self._plant_context)
         p, v = X_WG.translation(), V_WG.translational()
-        output.SetFromVector([p[0], p[1], v[0], v[1]])
+        R = X_WG.rotation().matrix()
+        output.SetFromVector([p[0], p[1], v[0], v[1], math.atan2(R[1, 0], R[0, 0])])
 
     def _calc_wrench(self, context: Context, output: BasicVector) -> None:
         self._update_kinematics(context)

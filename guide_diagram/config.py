@@ -12,11 +12,12 @@ locomotion) are defined beside those blocks and referenced here.
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Union
 
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_file, yaml_load_typed
 
 from guide_diagram.camera import CameraParams
 from guide_diagram.slope import SlopeParams
@@ -276,6 +277,7 @@ class HumanParams:
     preferred_speed: float = 0.9
     arm_stiffness: float = 350.0
     arm_damping: float = 250.0
+    lateral_ratio: float = 0.3
     reaction_delay: float = 0.3
     pull_reference: float = 35.0
     walk_time_constant: float = 1.2
@@ -290,6 +292,8 @@ class HumanParams:
                      "pull_reference", "walk_time_constant", "stop_time_constant",
                      "gait_frequency", "period"):
             _positive(getattr(self, name), f"{prefix}.{name}")
+        _require(0.0 < self.lateral_ratio <= 1.0,
+                 f"{prefix}.lateral_ratio must be in (0, 1] (got {self.lateral_ratio})")
         _require(self.reaction_delay >= 0,
                  f"{prefix}.reaction_delay must be >= 0 (got {self.reaction_delay})")
         _require(self.oscillation_amplitude >= 0,
@@ -398,6 +402,47 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
+def _field_that_fails(schema: type, raw: object, prefix: str = "") -> str | None:
+    """Dotted name of the first key of the YAML data ``raw`` that does not load into ``schema``.
+
+    ``yaml_load_typed`` reports a value of the wrong type without its key ("could not
+    convert string to float: 'abc'"); this loads the keys one at a time to name it.
+    """
+    if not isinstance(raw, dict):
+        return None
+    hints = typing.get_type_hints(schema)
+    for key, value in raw.items():
+        if key not in hints:
+            continue  # unknown keys are named by yaml_load_typed itself
+        name = f"{prefix}{key}"
+        try:
+            yaml_load_typed(schema=schema, data=yaml_dump({key: value}))
+            continue
+        except (RuntimeError, ValueError, TypeError):
+            pass
+        sub = hints[key]
+        if dataclasses.is_dataclass(sub):
+            return _field_that_fails(sub, value, f"{name}.") or name
+        args = typing.get_args(sub)
+        if typing.get_origin(sub) is list and isinstance(value, list) and len(args) == 1:
+            for i, item in enumerate(value):
+                if dataclasses.is_dataclass(args[0]):
+                    inner = _field_that_fails(args[0], item, f"{name}[{i}].")
+                    if inner:
+                        return inner
+        return name
+    return None
+
+
+def _load_error(e: Exception, raw_loader) -> str:
+    """The message of a YAML loading error, prefixed with the failing field when known."""
+    try:
+        name = _field_that_fails(Scenario, raw_loader())
+    except Exception:  # noqa: BLE001 (best effort: the original message is kept)
+        name = None
+    return f"{name}: {e}" if name and name not in str(e) else str(e)
+
+
 def load_scenario(name_or_path: str | FilePath, overrides: str | None = None) -> Scenario:
     """Load a built-in scenario by name, or a YAML file, then an optional YAML text override.
 
@@ -420,13 +465,15 @@ def load_scenario(name_or_path: str | FilePath, overrides: str | None = None) ->
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(filename))
     except (RuntimeError, ValueError, TypeError) as e:
-        raise ValueError(f"{source}: {e}") from e
+        message = _load_error(e, lambda: yaml_load_file(str(filename)))
+        raise ValueError(f"{source}: {message}") from e
     if overrides:
         source += " with overrides"
         try:
             scenario = yaml_load_typed(schema=Scenario, data=overrides, defaults=scenario)
         except (RuntimeError, ValueError, TypeError) as e:
-            raise ValueError(f"{source}: in the overrides: {e}") from e
+            message = _load_error(e, lambda: yaml_load_data(overrides))
+            raise ValueError(f"{source}: in the overrides: {message}") from e
     if scenario.name == "custom":
         scenario.name = filename.stem
     try:

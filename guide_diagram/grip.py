@@ -58,9 +58,10 @@ class PlanarGrip(LeafSystem):
         - grip_state
         - wrench
 
-    ``grip_state`` = (x, y, v_x, v_y) of the grip in F_W from the base pose (x, y, yaw) and
-    its twist in F_B; ``wrench`` = the grip force (F_W) as (f_x, f_y, tau_z) at the base, in
-    F_B (ground truth of the interaction, used as the applied wrench in ``locomotion: ideal``).
+    ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W from the base pose (x, y, yaw)
+    and its twist in F_B (yaw: the handle's heading, that of the base); ``wrench`` = the grip
+    force (F_W) as (f_x, f_y, tau_z) at the base, in F_B (ground truth of the interaction,
+    used as the applied wrench in ``locomotion: ideal``).
     """
 
     def __init__(self, r_BG: ArrayLike | None = None) -> None:
@@ -70,7 +71,7 @@ class PlanarGrip(LeafSystem):
         self._velocity_port = self.DeclareVectorInputPort("base_velocity", 3)
         self._force_port = self.DeclareVectorInputPort("grip_force", 3)
         self.DeclareVectorOutputPort(
-            "grip_state", 4, self._calc_grip_state,
+            "grip_state", 5, self._calc_grip_state,
             prerequisites_of_calc={self._pose_port.ticket(), self._velocity_port.ticket()},
         )
         self.DeclareVectorOutputPort(
@@ -86,7 +87,7 @@ class PlanarGrip(LeafSystem):
         # v_grip_B = v_B + w x r (planar)
         vgx, vgy = v[0] - v[2] * ry, v[1] + v[2] * rx
         output.SetFromVector(
-            [x + c * rx - s * ry, y + s * rx + c * ry, c * vgx - s * vgy, s * vgx + c * vgy]
+            [x + c * rx - s * ry, y + s * rx + c * ry, c * vgx - s * vgy, s * vgx + c * vgy, yaw]
         )
 
     def _calc_wrench(self, context: Context, output: BasicVector) -> None:

@@ -6,14 +6,16 @@ no human model):
 
 .. math::
 
-    f_{arm} = K_a (p_G - p_H) + D_a (\\dot p_G - \\dot p_H)
+    f_{arm} = R\\, \\mathrm{diag}(1, r)\\, R^T
+              \\big(K_a (p_G - p_H) + D_a (\\dot p_G - \\dot p_H)\\big)
     \\qquad (\\text{on the user; } -f_{arm} + f_{osc} \\text{ on the robot's grip})
 
     m_H \\ddot p_H = f_{arm} + \\frac{m_H}{\\tau} (v_{des} - \\dot p_H), \\qquad
     v_{des} = v_{pref} \\tanh\\!\\Big(\\frac{|f_{pull}(t - \\delta)|}{F_{ref}}\\Big)
               \\frac{f_{pull}(t - \\delta)}{|f_{pull}(t - \\delta)|},
 
-with f_pull = K_a (p_G - p_H) the tension felt in the arm, delta the reaction delay and
+(R the handle's heading, r = ``lateral_ratio``: the arm is softer across the handle)
+with f_pull the spring part of f_arm, the tension felt in the arm, delta the reaction delay and
 v_des scaled by a hold-back factor, set to zero during a scripted stop or reversed when
 the user pulls back (braced on the legs: time constant ``stop_time_constant`` then).
 While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1)
@@ -61,16 +63,21 @@ def walking_mode(params: HumanParams, t: float) -> tuple[bool, float]:
     ``planted``: the user braces with the legs (stop, pull back), so v_des is tracked with
     the short ``stop_time_constant``. The factor scales v_des: 1 when walking normally,
     ``factor`` when holding back, 0 when stopped and ``-factor`` (times the preferred
-    speed, see :func:`desired_velocity`) when pulling back.
+    speed, see :func:`desired_velocity`) when pulling back. Overlapping events: a stop
+    wins over a pull back, which wins over holding back (the strongest of each kind).
     """
     factor = 1.0
+    pull_back = None
     for event in params.events:
         if event.start <= t < event.start + event.duration:
             if event.kind == "stop":
                 return True, 0.0
             if event.kind == "pull_back":
-                return True, -event.factor
-            factor = min(factor, event.factor)
+                pull_back = event.factor if pull_back is None else max(pull_back, event.factor)
+            else:
+                factor = min(factor, event.factor)
+    if pull_back is not None:
+        return True, -pull_back
     return False, factor
 
 
@@ -85,13 +92,34 @@ def desired_velocity(pull: np.ndarray, params: HumanParams, factor: float) -> np
     return speed * pull / magnitude
 
 
+def arm_force(
+    stretch: np.ndarray, rate: np.ndarray, handle_yaw: float, params: HumanParams
+) -> np.ndarray:
+    """Force of the arm on the user's hand for a stretch p_G - p_H and its rate (F_W) [N].
+
+    The impedance is K along the handle (the heading of the rigid handle, which the hand
+    feels) and ``lateral_ratio`` K across it (the arm swings sideways more easily); the
+    same for the damping.
+    """
+    c, s = math.cos(handle_yaw), math.sin(handle_yaw)
+    along = c * stretch[0] + s * stretch[1]
+    across = -s * stretch[0] + c * stretch[1]
+    along_rate = c * rate[0] + s * rate[1]
+    across_rate = -s * rate[0] + c * rate[1]
+    f_along = params.arm_stiffness * along + params.arm_damping * along_rate
+    f_across = params.lateral_ratio * (
+        params.arm_stiffness * across + params.arm_damping * across_rate
+    )
+    return np.array([c * f_along - s * f_across, s * f_along + c * f_across])
+
+
 def force_on_robot(
     grip_state: np.ndarray, human_state: np.ndarray, params: HumanParams, t: float
 ) -> np.ndarray:
     """Planar force the hand exerts on the grip (F_W, z component 0) [N]."""
     p_G, v_G = grip_state[:2], grip_state[2:4]
     p_H, v_H = human_state[:2], human_state[2:4]
-    f = -(params.arm_stiffness * (p_G - p_H) + params.arm_damping * (v_G - v_H))
+    f = -arm_force(p_G - p_H, v_G - v_H, grip_state[4], params)
     speed = math.hypot(v_H[0], v_H[1])
     if speed > 0.05 and params.oscillation_amplitude > 0:
         gain = params.oscillation_amplitude * min(speed / params.preferred_speed, 1.0)
@@ -111,11 +139,12 @@ class HumanModel(LeafSystem):
         - force
         - human_state
 
-    ``grip_state`` = (x, y, v_x, v_y) of the grip in F_W. ``force`` is the force of the hand
-    on the grip in F_W (3, z = 0), a direct function of the grip state, the walker state and
-    time; ``human_state`` = (x, y, v_x, v_y) of the hand (state). Discrete at
-    ``params.period`` (semi-implicit Euler), with the felt pull kept in a ring buffer of
-    reaction_delay / period samples (state, so runs are deterministic and restartable).
+    ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W (yaw: the handle's heading).
+    ``force`` is the force of the hand on the grip in F_W (3, z = 0), a direct function of
+    the grip state, the walker state and time; ``human_state`` = (x, y, v_x, v_y) of the
+    hand (state). Discrete at ``params.period`` (semi-implicit Euler), with the felt pull
+    kept in a ring buffer of reaction_delay / period samples (state, so runs are
+    deterministic and restartable).
     """
 
     def __init__(self, params: HumanParams, initial_position: ArrayLike) -> None:
@@ -125,7 +154,7 @@ class HumanModel(LeafSystem):
         self._dt = params.period
         self._delay_samples = int(round(params.reaction_delay / params.period))
         p0 = np.asarray(initial_position, dtype=float)[:2]
-        self._grip_port = self.DeclareVectorInputPort("grip_state", 4)
+        self._grip_port = self.DeclareVectorInputPort("grip_state", 5)
         self._walker_index = self.DeclareDiscreteState(BasicVector([p0[0], p0[1], 0.0, 0.0]))
         # Ring buffer of the felt pull (2 per sample) followed by the write index.
         self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
@@ -145,14 +174,14 @@ class HumanModel(LeafSystem):
         walker = context.get_discrete_state(self._walker_index).get_value()
         p_H, v_H = walker[:2], walker[2:4]
         stretch = grip[:2] - p_H
-        pull_now = p.arm_stiffness * stretch
-        f_arm = pull_now + p.arm_damping * (grip[2:4] - v_H)
+        pull_now = arm_force(stretch, np.zeros(2), grip[4], p)
+        f_arm = arm_force(stretch, grip[2:4] - v_H, grip[4], p)
 
         n = self._delay_samples
         if n > 0:
             buffer = context.get_discrete_state(self._buffer_index).get_value().copy()
             k = int(buffer[-1])
-            felt = buffer[2 * k: 2 * k + 2].copy() if t >= p.reaction_delay else np.zeros(2)
+            felt = buffer[2 * k: 2 * k + 2].copy()  # zeros until the buffer has filled
             buffer[2 * k: 2 * k + 2] = pull_now
             buffer[-1] = (k + 1) % n
             state.get_mutable_vector(self._buffer_index).SetFromVector(buffer)
