@@ -60,6 +60,33 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
     return 1 if result.failed else 0
 
 
+def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
+    from guide_diagram.analysis.estimator import analyze_estimator
+
+    result = analyze_estimator(args.out, quick=args.quick)
+    for key in ("observer_bandwidth_hz", "observer_settling_98_s", "filter_bandwidth_hz",
+                "chain_bandwidth_hz", "linearized_observer_bandwidth_hz",
+                "linearized_filter_bandwidth_hz", "linearized_chain_bandwidth_hz",
+                "simulated_chain_bandwidth_hz", "simulated_chain_bandwidth_trot_hz"):
+        if key in result:
+            value = result[key]
+            print(f"{key}: {value:.4f}" if value is not None else f"{key}: none")
+    print(f"wrote {args.out}/estimator.json and bode.png")
+    return 0
+
+
+def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
+    from guide_diagram.analysis.passivity import analyze_run
+
+    result = analyze_run(args.run_dir)
+    for key in ("storage_function", "max_storage_excess_J", "max_storage_excess_from_start_J",
+                "integration_error_J", "passive", "injected_energy_J",
+                "base_port_max_storage_excess_J", "base_port_passive", "tracking_term_abs_J"):
+        print(f"{key}: {result[key]}")
+    print(f"wrote {args.run_dir}/passivity.json and passivity.png")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="guide-dog", description="Slope-aware variable-admittance robot guide dog (Drake)."
@@ -100,6 +127,19 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per trial (default: until the path is done)")
     srun.add_argument("--out", required=True, help="DIR for trials.csv and study.json")
     srun.set_defaults(func=_cmd_study_run)
+
+    analysis = sub.add_parser("analyze", help="estimator frequency response, passivity of a run")
+    analysis_sub = analysis.add_subparsers(dest="analyze_command", required=True)
+    estimator = analysis_sub.add_parser(
+        "estimator", help="Bode response of the observer + low-pass chain"
+    )
+    estimator.add_argument("--out", required=True, help="directory for estimator.json, bode.png")
+    estimator.add_argument("--quick", action="store_true",
+                           help="short standing sweep only (3 frequencies, 10 s window)")
+    estimator.set_defaults(func=_cmd_analyze_estimator)
+    passivity = analysis_sub.add_parser("passivity", help="storage/tank/port ledger of a run")
+    passivity.add_argument("run_dir", help="a run directory with log.npz and summary.json")
+    passivity.set_defaults(func=_cmd_analyze_passivity)
     return parser
 
 

@@ -1,0 +1,11 @@
+"""System-level analyses of the guide-dog loop (issue 7).
+
+- :mod:`guide_diagram.analysis.estimator`: frequency response of the wrench-estimation chain
+  (momentum observer, Sec. IV-D, and its discrete low-pass, Sec. V): closed forms, the
+  linearised Drake blocks and a sine sweep on the simulated robot
+  (``guide-dog analyze estimator``).
+- :mod:`guide_diagram.analysis.passivity`: storage (eq. 7), tank (eq. 5) and port-power
+  ledger of a run's ``log.npz`` (``guide-dog analyze passivity``).
+
+The submodules are imported on demand (the estimator pulls in the multibody plant).
+"""

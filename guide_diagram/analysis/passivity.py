@@ -1,0 +1,443 @@
+r"""Passivity ledger of a run (paper Sec. IV-B): storage (eq. 7), tank (eq. 5), port powers.
+
+``guide-dog analyze passivity RUN_DIR`` reads ``RUN_DIR/log.npz`` (100 Hz, the keys of
+DESIGN.md plus ``dp_C``, ``dp_R``) and ``RUN_DIR/summary.json`` (the admittance parameters
+and ``tank_enabled``) and writes ``passivity.json`` and ``passivity.png``.
+
+Storage and ports
+-----------------
+With :math:`e_p = p_C - p_R` (yaw wrapped), :math:`e_v = \dot p_C - \dot p_R`,
+:math:`M = diag(m, m, I_{zz})`, :math:`K = diag(c_k k_N, c_k k_N, k_\psi)`,
+:math:`D = diag(c_d d_N, c_d d_N, d_\psi)`, the storage of eq. 7 is
+:math:`V = \tfrac12 e_v^T M e_v + \tfrac12 e_p^T K e_p`, and the admittance (eq. 1) gives
+
+.. math::
+
+    \dot V = e_v^T \hat w - e_v^T D e_v + \tfrac12 e_p^T \dot K e_p
+             + e_p^T K (\dot p_R - \tfrac{d}{dt} p_R).
+
+The last term is absent from the paper's derivation, which takes the reference velocity as
+the derivative of the reference pose; here the path reference (Sec. IV-C) outputs the
+nominal path velocity while p_R is the closest path point to the robot, so when the user
+holds the robot back p_R stalls while :math:`\dot p_R` stays at 0.5 m/s. It is reported as
+``reference_term_J`` (it is dissipative, negative, in the runs measured so far).
+The tank (eq. 5) stores :math:`\bar e_v^T \bar D \bar e_v` and pays for
+:math:`\tfrac12 \bar e_p^T \dot{\bar K} \bar e_p`. Ports, with :math:`\hat w` rotated into
+F_W by the base yaw: :math:`(\dot p_C - \dot p_R)^T \hat w` (the admittance's port) and
+:math:`(\dot p_B - \dot p_R)^T \hat w`, :math:`\dot p_B` the logged base twist ``v_B``
+rotated into F_W plus the yaw rate (the paper's port, valid under good tracking).
+
+Integrals. The wrench the admittance uses is held over each 10 ms control step (w_hat is the
+low-pass state, updated at 100 Hz, and is what the logs hold at the ticks), and so is the
+reference velocity, so the port work of step k is exact from positions:
+:math:`W_k = \hat w_k^T (p_{k+1} - p_k - \dot p_{R,k}\, dt)` for p = p_C or p_B. The
+trapezoid rule on the sampled powers is reported alongside as a diagnostic.
+
+Excess functional (the choice)
+------------------------------
+:math:`S(t) = \mathcal S(t) - \mathcal S(0) - \int_0^t (\dot p_C - \dot p_R)^T \hat w\, d\sigma`
+with storage :math:`\mathcal S = V + e` when the run has a tank and :math:`\mathcal S = V`
+without one (``tank_enabled`` of summary.json; the tank-off run still integrates e, but an
+unbounded e is no storage). The issue's ``max_t S(t)`` measures from t = 0 only, and in a
+run without a tank the damping's dissipation -∫ e_v^T D e_v (about 6.5 J in the first
+second, when dp_C starts at rest and dp_R at 0.5 m/s) keeps S far below zero, so a later
+stiffness injection hides under it. Passivity must hold from *every* initial time, so
+
+.. math::
+
+    \texttt{max\_storage\_excess\_J} = \max_{t_0 \le t} \big[S(t) - S(t_0)\big]
+
+(the largest rise of S over any interval; :math:`t_0 = 0` is one of them, reported as
+``max_storage_excess_from_start_J``). Also reported: ``injected_energy_J``, the sum of the
+positive stiffness injections :math:`\tfrac12 \Delta c_k\, k_N |\bar e_p|^2`.
+
+Integration error (how it is bounded)
+-------------------------------------
+Per step, exactly from the logs (each axis of eq. 1 is integrated exactly by the admittance
+with held inputs, so the energy of the step splits exactly into port work, damping loss,
+reference term and stiffness change; see :func:`passivity_ledger`):
+
+- ``quadrature``: the tank integrates eq. 5 by the rectangle rule at the start of the step,
+  :math:`dt\, \bar e_{v,k}^T \bar D \bar e_{v,k}`, against the exact damping loss of the
+  step (tank runs only);
+- ``timing``: the tank pays :math:`\tfrac12 \Delta c\, k_N |\bar e_{p,k}|^2` with the pose
+  error of tick k while the admittance applies the new stiffness from tick k+1, i.e. with
+  :math:`\bar e_{p,k+1}` (tank runs only);
+- ``hold``: the admittance holds p_R over the step and the reference jumps at the tick;
+  the difference to the continuous reference term
+  :math:`\int e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid) is a discretisation
+  artefact of order :math:`K |\dot p_R| dt^2 |e_v|` per step.
+
+E(t) is the running sum of their absolute values.
+
+The verdict
+-----------
+The reference term is an energy flow the paper's derivation does not have (it would vanish
+with :math:`\tfrac{d}{dt} p_R = \dot p_R`): the path reference acts as a second port. Its
+continuous part R(t) = :math:`\int_0^t e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid)
+is reported as ``reference_supply_J`` over the maximising interval. It is positive only in
+the first second of a run (the robot starts at rest while dp_R is already 0.5 m/s and p_C
+runs ahead of p_R: about 0.6 mJ) and strongly negative when the user holds back. ``passive``
+is true when S never rises by more than the discretisation error plus the reference supply
+over any interval,
+
+.. math::
+
+    \max_{t_0 \le t} \big[(S - E - R)(t) - (S - E - R)(t_0)\big] \le 10^{-9}\ J
+
+(``excess_beyond_error_J``); ``integration_error_J`` is E over the maximising interval of S.
+With a tank this checks that the tank's bookkeeping follows eq. 5 with the stiffness change
+actually applied, that the yaw damping only dissipates and that the saturation only removes
+energy (what is left of dS once the error terms are taken out); without a tank it exposes
+every stiffness injection that the damping does not cover over the same interval. The same
+test on the base port gives ``base_port_passive``, and ``tracking_term_abs_J`` =
+:math:`\int |(p_C - p_B)^T K_P \hat w|` measures how far the run is from the tracking
+assumption the paper uses to drop that term (``tracking_term_relative``: the same over
+:math:`\int |(\dot p_C - \dot p_R)^T \hat w|`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from guide_diagram.config import AdmittanceParams
+from guide_diagram.path import wrap_angle
+
+#: Keys log.npz must hold for the analysis.
+REQUIRED_LOG_KEYS = (
+    "t", "p_B", "p_R", "dp_R", "p_C", "dp_C", "v_B", "u", "w_hat", "c_k", "c_d", "tank",
+    "storage",
+)
+#: Admittance parameters summary.json must hold.
+REQUIRED_ADMITTANCE_KEYS = ("mass", "inertia_zz", "k_nominal", "k_yaw", "d_nominal", "d_yaw")
+#: Float tolerance of the passivity test [J].
+FLOAT_TOLERANCE_J = 1e-9
+
+
+def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(logs, summary) of a run directory; ValueError naming the file and what is wrong."""
+    run = Path(run_dir)
+    if not run.is_dir():
+        raise ValueError(f"run directory {run} does not exist")
+    log_path, summary_path = run / "log.npz", run / "summary.json"
+    for path in (log_path, summary_path):
+        if not path.is_file():
+            raise ValueError(f"{path} not found (run `guide-dog simulate ... --out {run}`)")
+    try:
+        with np.load(log_path) as data:
+            logs = {key: np.array(data[key]) for key in data.files}
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{log_path}: cannot be read ({e})") from e
+    missing = [key for key in REQUIRED_LOG_KEYS if key not in logs]
+    if missing:
+        raise ValueError(f"{log_path} lacks {missing} (a guided run of the admittance loop "
+                         "is needed, not a walk-* run)")
+    n = logs["t"].shape[0]
+    if n < 3:
+        raise ValueError(f"{log_path}: t must hold at least 3 samples (got {n})")
+    for key in REQUIRED_LOG_KEYS:
+        if logs[key].shape[0] != n:
+            raise ValueError(f"{log_path}: {key} has {logs[key].shape[0]} rows, t has {n}")
+    if not np.all(np.diff(logs["t"]) > 0):
+        raise ValueError(f"{log_path}: t must be strictly increasing")
+    try:
+        summary = json.loads(summary_path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{summary_path}: not valid JSON ({e})") from e
+    adm = summary.get("admittance")
+    if not isinstance(adm, dict) or any(k not in adm for k in REQUIRED_ADMITTANCE_KEYS):
+        raise ValueError(f"{summary_path}: admittance must hold {list(REQUIRED_ADMITTANCE_KEYS)}")
+    return logs, summary
+
+
+def _rotate(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Rows (x, y, z-rotation) rotated about z by yaw (the third component unchanged)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
+
+
+def _pose_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    d[..., 2] = wrap_angle(d[..., 2])
+    return d
+
+
+def interval_excess(S: np.ndarray) -> tuple[float, int, int]:
+    """max over i0 <= i1 of S[i1] - S[i0] and its (i0, i1); 0 for a non-increasing S."""
+    S = np.asarray(S, dtype=float)
+    running_min = np.minimum.accumulate(S)
+    rise = S - running_min
+    i1 = int(np.argmax(rise))
+    i0 = int(np.argmin(S[: i1 + 1]))
+    return float(rise[i1]), i0, i1
+
+
+def passivity_ledger(
+    logs: dict[str, np.ndarray],
+    admittance: dict,
+    kp: np.ndarray,
+    tank_enabled: bool,
+) -> dict[str, np.ndarray]:
+    """Per-sample and per-step energy terms of a run (see the module docstring).
+
+    Per sample (N): ``V``, ``storage_total`` (V + e or V), ``P_C``, ``P_B`` (sampled port
+    powers [W]), ``S``, ``S_B`` (excess functionals),
+    ``E`` (running error bound). Per step (N-1): ``W_C``, ``W_B`` (port work), ``dissipation``
+    (all axes) and ``dissipation_linear``, ``reference`` (discrete) and
+    ``reference_continuous``, ``injection`` (applied stiffness change), ``tank_dissipation``,
+    ``tank_injection``, ``tank_clip`` (saturation), ``quadrature``, ``timing``, ``hold``,
+    ``P_track`` ((p_C,k+1 - p_B,k)^T K_P w_k [W], the alignment the command uses).
+    """
+    t = logs["t"]
+    dt = np.diff(t)
+    m, izz = float(admittance["mass"]), float(admittance["inertia_zz"])
+    k_n, k_yaw = float(admittance["k_nominal"]), float(admittance["k_yaw"])
+    d_n, d_yaw = float(admittance["d_nominal"]), float(admittance["d_yaw"])
+    c_k, c_d = logs["c_k"].astype(float), logs["c_d"].astype(float)
+    Md = np.array([m, m, izz])
+    Kd = np.column_stack([c_k * k_n, c_k * k_n, np.full_like(c_k, k_yaw)])
+    Dd = np.column_stack([c_d * d_n, c_d * d_n, np.full_like(c_d, d_yaw)])
+    p_C, p_R, p_B = logs["p_C"], logs["p_R"], logs["p_B"]
+    dp_C, dp_R = logs["dp_C"], logs["dp_R"]
+    ep = _pose_diff(p_C, p_R)
+    ev = dp_C - dp_R
+    V_axes = 0.5 * Md * ev**2 + 0.5 * Kd * ep**2
+    V = V_axes.sum(axis=1)
+    yaw = p_B[:, 2]
+    w = _rotate(logs["w_hat"], yaw)
+    dp_B = _rotate(logs["v_B"], yaw)
+    P_C = np.sum(ev * w, axis=1)
+    P_B = np.sum((dp_B - dp_R) * w, axis=1)
+
+    # Step k -> k+1 with the inputs of tick k held (see the module docstring).
+    wk, dpRk, Kk = w[:-1], dp_R[:-1], Kd[:-1]
+    dC = _pose_diff(p_C[1:], p_C[:-1])
+    dB = _pose_diff(p_B[1:], p_B[:-1])
+    dR = _pose_diff(p_R[1:], p_R[:-1])
+    W_C_axes = wk * (dC - dpRk * dt[:, None])
+    W_C = W_C_axes.sum(axis=1)
+    W_B = np.sum(wk * (dB - dpRk * dt[:, None]), axis=1)
+    # (p_C - p_B)^T K_P w with the alignment of the command: u_k uses the new p_C (tick k+1)
+    # and the measured p_B of tick k (the logged p_C - p_B of one tick is -dp_C dt in steady
+    # tracking, an artefact of the sampling).
+    P_track = np.sum(_pose_diff(p_C[1:], p_B[:-1]) * kp * wk, axis=1)
+    z_end = dp_C[1:] - dpRk  # velocity error at the end of the step, held reference
+    y_end = _pose_diff(p_C[1:], p_R[:-1])  # pose error at the end of the step, held reference
+    E_end = 0.5 * Md * z_end**2 + 0.5 * Kk * y_end**2
+    a_R = (dp_R[1:] - dpRk) / dt[:, None]  # reference acceleration (not logged): differences
+    ref_int = Kk * dpRk * dt[:, None] * 0.5 * (ep[:-1] + y_end) + Md * a_R * (
+        dC - dpRk * dt[:, None]
+    )
+    dissipation_axes = W_C_axes + ref_int - (E_end - V_axes[:-1])
+    injection = 0.5 * np.sum((Kd[1:] - Kk) * ep[1:] ** 2, axis=1)
+    ref_jump = np.sum(0.5 * Kk * (ep[1:] ** 2 - y_end**2) + 0.5 * Md * (ev[1:] ** 2
+                                                                          - z_end**2), axis=1)
+    reference = ref_int.sum(axis=1) + ref_jump
+    reference_continuous = np.sum(
+        Kk * 0.5 * (ep[:-1] + ep[1:]) * (dpRk * dt[:, None] - dR), axis=1
+    )
+    e = logs["tank"].astype(float)
+    ev_lin, ep_lin = ev[:-1, :2], ep[:-1, :2]
+    tank_dissipation = dt * np.sum(Dd[:-1, :2] * ev_lin**2, axis=1)
+    tank_injection = 0.5 * np.diff(c_k) * k_n * np.sum(ep_lin**2, axis=1)
+    tank_clip = np.diff(e) - (tank_dissipation - tank_injection)
+    dissipation_linear = dissipation_axes[:, :2].sum(axis=1)
+    hold = np.abs(reference - reference_continuous)
+    if tank_enabled:
+        quadrature = np.abs(dissipation_linear - tank_dissipation)
+        timing = np.abs(injection - tank_injection)
+        storage_total = V + e
+    else:
+        quadrature = np.zeros_like(hold)
+        timing = np.zeros_like(hold)
+        storage_total = V.copy()
+    cum = np.concatenate(([0.0], np.cumsum(W_C)))
+    cum_B = np.concatenate(([0.0], np.cumsum(W_B)))
+    S = storage_total - storage_total[0] - cum
+    S_B = storage_total - storage_total[0] - cum_B
+    E = np.concatenate(([0.0], np.cumsum(quadrature + timing + hold)))
+    R = np.concatenate(([0.0], np.cumsum(reference_continuous)))
+    return {
+        "R": R,
+        "t": t, "V": V, "e": e, "storage_total": storage_total, "c_k": c_k,
+        "P_C": P_C, "P_B": P_B, "P_track": P_track, "S": S, "S_B": S_B, "E": E,
+        "W_C": W_C, "W_B": W_B, "dissipation": dissipation_axes.sum(axis=1),
+        "dissipation_linear": dissipation_linear, "reference": reference,
+        "reference_continuous": reference_continuous, "injection": injection,
+        "tank_dissipation": tank_dissipation, "tank_injection": tank_injection,
+        "tank_clip": tank_clip, "quadrature": quadrature, "timing": timing, "hold": hold,
+        "velocity_error_B": logs["v_B"] - logs["u"],
+        "pose_offset_CB": _pose_diff(p_C, p_B),
+    }
+
+
+def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray) -> dict:
+    excess, i0, i1 = interval_excess(S)
+    beyond, _, _ = interval_excess(S - E - R)
+    return {
+        "max_storage_excess_J": excess,
+        "max_storage_excess_from_start_J": float(np.max(S)),
+        "excess_interval_s": [float(t[i0]), float(t[i1])],
+        "integration_error_J": float(E[i1] - E[i0]),
+        "reference_supply_J": float(R[i1] - R[i0]),
+        "excess_beyond_error_J": beyond,
+        "passive": bool(beyond <= FLOAT_TOLERANCE_J),
+    }
+
+
+def analyze_logs(logs: dict[str, np.ndarray], summary: dict) -> tuple[dict, dict]:
+    """(passivity.json content, ledger arrays) for a run's logs and summary."""
+    adm = summary["admittance"]
+    kp = np.asarray(adm.get("kp", AdmittanceParams().kp), dtype=float)
+    tank_enabled = summary.get("tank_enabled")
+    source = "summary.json"
+    if tank_enabled is None:
+        tank_enabled, source = True, "assumed (summary.json has no tank_enabled)"
+    tank_enabled = bool(tank_enabled)
+    L = passivity_ledger(logs, adm, kp, tank_enabled)
+    t = L["t"]
+    R = L["R"]
+    main = _excess_report(L["S"], L["E"], R, t)
+    base = _excess_report(L["S_B"], L["E"], R, t)
+    k_inj = int(np.argmax(L["injection"]))
+    port_abs = _trapezoid(np.abs(L["P_C"]), t)
+    track_abs = float(np.sum(np.abs(L["P_track"]) * np.diff(t)))
+    result = {
+        "scenario": summary.get("scenario"),
+        "tank_enabled": tank_enabled,
+        "tank_enabled_source": source,
+        "storage_function": "V + e (eq. 7 + tank eq. 5)" if tank_enabled else "V (eq. 7)",
+        "excess_definition": (
+            "S(t) = storage(t) - storage(0) - int_0^t (dp_C - dp_R)^T w_hat; "
+            "max_storage_excess_J = max over t0 <= t of S(t) - S(t0) (passivity from any "
+            "start); max_storage_excess_from_start_J = max_t S(t)"
+        ),
+        "error_bound": (
+            "E = running sum of |tank rectangle rule - exact step dissipation| (tank runs), "
+            "|stiffness paid at tick k - applied at tick k+1| (tank runs) and |held-reference "
+            "term - continuous reference term|"
+        ),
+        "passive_rule": (
+            "passive iff over every interval S rises by at most E plus the continuous "
+            "reference supply R = int e_p^T K (dp_R - d/dt p_R) (the path reference's port)"
+        ),
+        **main,
+        "integration_error_total_J": float(L["E"][-1]),
+        "quadrature_error_J": float(L["quadrature"].sum()),
+        "timing_error_J": float(L["timing"].sum()),
+        "hold_error_J": float(L["hold"].sum()),
+        "storage_initial_J": float(L["storage_total"][0]),
+        "storage_final_J": float(L["storage_total"][-1]),
+        "V_max_J": float(L["V"].max()),
+        "storage_log_mismatch_J": float(np.max(np.abs(L["V"] - logs["storage"]))),
+        "port_energy_J": float(L["W_C"].sum()),
+        "port_energy_trapezoid_J": _trapezoid(L["P_C"], t),
+        "port_energy_abs_J": port_abs,
+        "dissipation_J": float(L["dissipation"].sum()),
+        "dissipation_linear_J": float(L["dissipation_linear"].sum()),
+        "tank_dissipation_J": float(L["tank_dissipation"].sum()),
+        "tank_paid_J": float(L["tank_injection"].sum()),
+        "tank_clipped_J": float(L["tank_clip"].sum()),
+        "tank_min_J": float(L["e"].min()),
+        "tank_max_J": float(L["e"].max()),
+        "injected_energy_J": float(np.clip(L["injection"], 0.0, None).sum()),
+        "released_energy_J": float(-np.clip(L["injection"], None, 0.0).sum()),
+        "largest_injection_J": float(L["injection"][k_inj]),
+        "largest_injection_t_s": float(t[k_inj + 1]),
+        "reference_term_J": float(L["reference"].sum()),
+        "reference_term_continuous_J": float(L["reference_continuous"].sum()),
+        "reference_term_positive_J": float(np.clip(L["reference_continuous"], 0, None).sum()),
+        "base_port_energy_J": float(L["W_B"].sum()),
+        "base_port_energy_trapezoid_J": _trapezoid(L["P_B"], t),
+        **{f"base_port_{k}": v for k, v in base.items()},
+        "port_difference_J": float(np.sum(L["W_B"] - L["W_C"])),
+        "tracking_term_J": float(np.sum(L["P_track"] * np.diff(t))),
+        "tracking_term_abs_J": track_abs,
+        "tracking_term_relative": track_abs / port_abs if port_abs > 0 else None,
+        "pose_offset_CB_max_m": float(np.max(np.linalg.norm(L["pose_offset_CB"][:, :2],
+                                                            axis=1))),
+        "velocity_tracking_error_rms": float(np.sqrt(np.mean(np.sum(
+            L["velocity_error_B"][:, :2] ** 2, axis=1)))),
+        "kp": kp.tolist(),
+        "duration_s": float(t[-1] - t[0]),
+        "samples": int(t.size),
+    }
+    return result, L
+
+
+def analyze_run(run_dir: str | Path, write: bool = True) -> dict:
+    """Analyse ``run_dir``; with ``write`` also writes passivity.json and passivity.png."""
+    logs, summary = load_run(run_dir)
+    result, ledger = analyze_logs(logs, summary)
+    if write:
+        run = Path(run_dir)
+        (run / "passivity.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+        plot_passivity(ledger, result, run / "passivity.png")
+    return result
+
+
+def plot_passivity(ledger: dict, result: dict, path: str | Path) -> None:
+    """Storage and tank, port powers, excess functionals with the error band, c_k."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = ledger["t"]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9.5), sharex=True)
+    ax = axes[0]
+    ax.plot(t, ledger["V"], label="V (eq. 7)")
+    ax.plot(t, ledger["e"], label="tank e (eq. 5)")
+    if result["tank_enabled"]:
+        ax.plot(t, ledger["storage_total"], "k", lw=0.8, label="V + e")
+    ax.set_ylabel("energy [J]")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.plot(t, ledger["P_C"], label=r"$(\dot p_C-\dot p_R)^T\hat w$")
+    ax.plot(t, ledger["P_B"], lw=0.8, label=r"$(\dot p_B-\dot p_R)^T\hat w$")
+    ax.plot(t[1:], ledger["injection"] / np.diff(t), lw=0.8,
+            label=r"$\frac{1}{2} e_p^T \dot{K} e_p$ (applied)")
+    ax.set_ylabel("power [W]")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    S, S_B = ledger["S"], ledger["S_B"]
+    ax.plot(t, S, label="S (admittance port)")
+    ax.plot(t, S - np.minimum.accumulate(S), label="rise of S since its running min")
+    ax.plot(t, S_B - np.minimum.accumulate(S_B), lw=0.8, label="same, base port")
+    ax.plot(t, ledger["E"], "k--", lw=0.8, label="error bound E (cumulative)")
+    t0, t1 = result["excess_interval_s"]
+    ax.axvspan(t0, t1, color="C3", alpha=0.15)
+    ax.set_ylabel("excess [J]")
+    ax.legend(fontsize=8)
+    ax.set_title(
+        f"{result['storage_function']}: max excess {result['max_storage_excess_J']:.4f} J "
+        f"(error {result['integration_error_J']:.4f} J) -> "
+        f"{'passive' if result['passive'] else 'NOT passive'}", fontsize=9,
+    )
+    ax = axes[3]
+    ax.plot(t, ledger["c_k"], label="c_k applied")
+    ax.set_ylabel("stiffness scale")
+    ax.set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+__all__ = [
+    "REQUIRED_LOG_KEYS",
+    "analyze_logs",
+    "analyze_run",
+    "interval_excess",
+    "load_run",
+    "passivity_ledger",
+    "plot_passivity",
+]
