@@ -1,0 +1,225 @@
+"""The ideal base (exact SE(2) integration of a body twist) and the terrain-following scene.
+
+Closed form of a constant body twist (v_x, v_y, w) from (x, y, psi): the base turns about the
+fixed centre c = p + R(psi) (-v_y, v_x) / w at radius |v| / |w|, so p(t) is p rotated about
+c by w t. (test_ideal_loop.py checks the integral form over 3 s in a diagram; here the
+rotation about the centre, the group property and the limit w -> 0.)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
+
+from guide_diagram import robot, terrain
+from guide_diagram.ideal_base import IdealBase, integrate_body_twist
+from guide_diagram.ideal_scene import TerrainFollowingPositions, terrain_following_pose
+from guide_diagram.terrain import TerrainParams
+
+TWISTS = [(0.5, 0.0, 0.3), (0.5, 0.2, -0.8), (-0.3, 0.1, 2.0), (0.0, 0.4, 1.0)]
+POSES = [(0.0, 0.0, 0.0), (1.0, -2.0, 0.7), (-3.0, 4.0, -2.9)]
+
+
+def rot(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def arc_closed_form(pose, twist, t):
+    x, y, psi = pose
+    vx, vy, w = twist
+    p = np.array([x, y])
+    centre = p + rot(psi) @ np.array([-vy, vx]) / w
+    return np.concatenate([centre + rot(w * t) @ (p - centre), [psi + w * t]])
+
+
+# --------------------------------------------------------------------------- integrate_body_twist
+
+
+@pytest.mark.parametrize("pose", POSES)
+@pytest.mark.parametrize("twist", TWISTS)
+@pytest.mark.parametrize("dt", [0.001, 0.37, 4.0])
+def test_constant_twist_is_an_arc_about_the_instant_centre(pose, twist, dt):
+    out = integrate_body_twist(pose, twist, dt)
+    np.testing.assert_allclose(out, arc_closed_form(pose, twist, dt), atol=1e-12)
+    # On the circle of radius |v| / |w| about the centre.
+    vx, vy, w = twist
+    centre = np.array(pose[:2]) + rot(pose[2]) @ np.array([-vy, vx]) / w
+    assert np.linalg.norm(out[:2] - centre) == pytest.approx(math.hypot(vx, vy) / abs(w),
+                                                             rel=1e-12)
+
+
+@pytest.mark.parametrize("twist", TWISTS + [(0.5, -0.2, 0.0)])
+def test_two_half_steps_are_one_step(twist):
+    pose = (0.4, -1.2, 0.9)
+    for dt in (0.01, 0.5, 3.0):
+        half = integrate_body_twist(integrate_body_twist(pose, twist, dt / 2), twist, dt / 2)
+        np.testing.assert_allclose(half, integrate_body_twist(pose, twist, dt), atol=1e-12)
+    # And a step back undoes a step.
+    there = integrate_body_twist(pose, twist, 0.8)
+    np.testing.assert_allclose(integrate_body_twist(there, twist, -0.8), pose, atol=1e-12)
+
+
+def test_straight_line_limit():
+    pose = (1.0, 2.0, 0.6)
+    v = np.array([0.5, -0.2])
+    straight = np.concatenate([np.array(pose[:2]) + rot(0.6) @ v * 2.0, [0.6]])
+    np.testing.assert_array_equal(integrate_body_twist(pose, (*v, 0.0), 2.0), straight)
+    # Across the series branch (|w dt| < 1e-9) the result is continuous: w dt just below and
+    # just above the threshold agree with the arc closed form and with each other.
+    for theta in (1e-12, 5e-10, 0.99e-9, 1.01e-9, 1e-7, 1e-5):
+        w = theta / 2.0
+        out = integrate_body_twist(pose, (*v, w), 2.0)
+        np.testing.assert_allclose(out[:2], straight[:2], atol=2.0 * 0.55 * theta + 1e-15)
+        if theta >= 1e-7:
+            np.testing.assert_allclose(out, arc_closed_form(pose, (*v, w), 2.0), atol=1e-9)
+        # Second order: the lateral drift of an almost straight arc is v dt * theta / 2 (the
+        # series branch keeps it; just above the branch 1 - cos(theta) rounds to 0 or eps,
+        # an error below 1e-7 m, so it is checked there to that accuracy only).
+        lateral = rot(0.6).T @ (out[:2] - straight[:2])
+        tol = 2e-15 if theta < 1e-9 or theta > 1e-6 else 1e-7
+        assert lateral[1] == pytest.approx(v[0] * 2.0 * theta / 2.0, rel=1e-5, abs=tol)
+
+
+def test_pure_rotation_and_pure_sideways_motion():
+    np.testing.assert_allclose(integrate_body_twist((1.0, 1.0, 0.2), (0.0, 0.0, 0.5), 2.0),
+                               [1.0, 1.0, 1.2], atol=1e-15)
+    # Sideways in F_B at yaw 90 deg is along -x_W.
+    np.testing.assert_allclose(
+        integrate_body_twist((0.0, 0.0, math.pi / 2), (0.0, 0.3, 0.0), 2.0),
+        [-0.6, 0.0, math.pi / 2], atol=1e-15)
+
+
+# --------------------------------------------------------------------------- IdealBase
+
+
+class _CommandSchedule(LeafSystem):
+    """velocity_command = commands[k] for t in [k T, (k + 1) T) (held like the admittance)."""
+
+    def __init__(self, commands, hold: float) -> None:
+        super().__init__()
+        self._commands, self._hold = np.asarray(commands, float), hold
+        self.DeclareVectorOutputPort("command", 3, self._calc,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        k = min(int(context.get_time() / self._hold + 1e-9), len(self._commands) - 1)
+        output.SetFromVector(self._commands[k])
+
+
+def test_ideal_base_follows_a_held_command_sequence_exactly():
+    """A new command every 0.1 s (10 base steps of 1 ms): the pose is the composition of
+    exact arcs, each command taking effect one base step after it appears."""
+    commands = [(0.5, 0.0, 0.0), (0.4, 0.1, 0.8), (0.0, 0.0, -1.5), (0.6, -0.2, 0.3)]
+    start = (1.0, -1.0, 0.4)
+    builder = DiagramBuilder()
+    base = builder.AddSystem(IdealBase(start, period=1e-3))
+    source = builder.AddSystem(_CommandSchedule(commands, hold=0.1))
+    builder.Connect(source.get_output_port(), base.GetInputPort("velocity_command"))
+    simulator = Simulator(builder.Build())
+    ctx = base.GetMyContextFromRoot(simulator.get_context())
+    simulator.AdvanceTo(0.4 - 0.5e-3)  # the updates at 0, 1, ..., 399 ms
+    pose = base.GetOutputPort("robot_pose").Eval(ctx)
+    # Each command is integrated over its 100 updates, i.e. for 0.1 s.
+    expected = np.array(start)
+    for u in commands:
+        expected = integrate_body_twist(expected, u, 0.1)
+    np.testing.assert_allclose(pose, expected, atol=1e-9)
+    np.testing.assert_array_equal(base.GetOutputPort("base_velocity").Eval(ctx), commands[-1])
+
+
+def test_ideal_base_state_outputs_and_validation():
+    base = IdealBase((0.0, 0.0, 0.0), period=2e-3)
+    ctx = base.CreateDefaultContext()
+    np.testing.assert_array_equal(base.GetOutputPort("base_velocity").Eval(ctx), 0.0)
+    base.GetInputPort("velocity_command").FixValue(ctx, [1.0, 0.0, 0.5])
+    # One discrete update by hand: the pose moves by one exact 2 ms arc.
+    state = base.EvalUniquePeriodicDiscreteUpdate(ctx)
+    np.testing.assert_allclose(state.get_vector(0).CopyToVector(),
+                               integrate_body_twist((0, 0, 0), (1.0, 0.0, 0.5), 2e-3),
+                               atol=1e-15)
+    np.testing.assert_array_equal(state.get_vector(1).CopyToVector(), [1.0, 0.0, 0.5])
+    for bad in (0.0, -1e-3):
+        with pytest.raises(ValueError, match="period"):
+            IdealBase((0.0, 0.0, 0.0), period=bad)
+    with pytest.raises(ValueError, match="initial_pose"):
+        IdealBase((0.0, math.nan, 0.0))
+
+
+# --------------------------------------------------------------------------- terrain following
+
+
+PLAYGROUND = TerrainParams(layout="playground")
+A = math.radians(PLAYGROUND.max_angle_deg)
+
+
+def on_the_ramp() -> float:
+    """An x_W in the middle of the constant 8.5 deg part of the uphill ramp."""
+    lo, hi = terrain.slope_sections(PLAYGROUND)["ramp_up_constant"]
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 1.0, -2.5])
+def test_flat_ground_pose_is_level_at_the_nominal_height(yaw):
+    X = terrain_following_pose(TerrainParams(layout="flat"), np.array([2.0, -3.0, yaw]))
+    np.testing.assert_allclose(X.translation(), [2.0, -3.0, robot.NOMINAL_BASE_HEIGHT],
+                               atol=1e-15)
+    np.testing.assert_allclose(RollPitchYaw(X.rotation()).vector(), [0.0, 0.0, yaw],
+                               atol=1e-12)
+    # The playground away from the slope is flat ground too.
+    X = terrain_following_pose(PLAYGROUND, np.array([0.0, 0.0, yaw]))
+    np.testing.assert_allclose(X.translation()[2], robot.NOMINAL_BASE_HEIGHT, atol=1e-15)
+
+
+@pytest.mark.parametrize("yaw, pitch, roll", [
+    (0.0, -A, 0.0),  # facing up: nose up (negative pitch about y_B)
+    (math.pi, A, 0.0),  # facing down: nose down
+    # Facing across (+y_W) the slope rises on the robot's right: left side down, roll < 0.
+    (math.pi / 2, 0.0, -A),
+    (-math.pi / 2, 0.0, A),
+])
+def test_on_the_ramp_the_torso_pitches_with_the_slope(yaw, pitch, roll):
+    x, y = on_the_ramp(), 0.4
+    X = terrain_following_pose(PLAYGROUND, np.array([x, y, yaw]))
+    R = X.rotation().matrix()
+    n = np.array([-math.sin(A), 0.0, math.cos(A)])  # the ramp's upward normal
+    # z_B along the terrain normal, at the nominal height above the ground point below.
+    np.testing.assert_allclose(R[:, 2], n, atol=1e-12)
+    ground = np.array([x, y, terrain.height_at(PLAYGROUND, x, y)])
+    np.testing.assert_allclose(X.translation(), ground + robot.NOMINAL_BASE_HEIGHT * n,
+                               atol=1e-12)
+    # The x axis rises or falls with the slope along the heading: sin(phi) with phi the
+    # terrain's slope in that direction (0 across).
+    phi = terrain.slope_at(PLAYGROUND, x, y, yaw)
+    assert R[2, 0] == pytest.approx(math.sin(phi), abs=1e-12)
+    assert phi == pytest.approx(-pitch if abs(pitch) > 0 else 0.0, abs=1e-12)
+    rpy = RollPitchYaw(X.rotation())
+    assert rpy.pitch_angle() == pytest.approx(pitch, abs=1e-12)
+    assert rpy.roll_angle() == pytest.approx(roll, abs=1e-12)
+    assert math.remainder(rpy.yaw_angle() - yaw, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_terrain_following_positions_put_the_plant_base_there():
+    plant = MultibodyPlant(0.0)
+    model = robot.add_guide_dog(plant)
+    plant.Finalize()
+    system = TerrainFollowingPositions(plant, model, PLAYGROUND)
+    assert system.GetInputPort("robot_pose").size() == 3
+    assert system.GetOutputPort("positions").size() == plant.num_positions()
+    ctx = system.CreateDefaultContext()
+    pose = np.array([on_the_ramp(), -0.5, 0.3])
+    system.GetInputPort("robot_pose").FixValue(ctx, pose)
+    q = system.GetOutputPort("positions").Eval(ctx)
+    plant_ctx = plant.CreateDefaultContext()
+    plant.SetPositions(plant_ctx, q)
+    X_WB = plant.GetBodyByName(robot.BASE_BODY, model).EvalPoseInWorld(plant_ctx)
+    expected = terrain_following_pose(PLAYGROUND, pose)
+    assert X_WB.IsNearlyEqualTo(expected, 1e-12)
+    # The legs stay at the nominal standing angles.
+    np.testing.assert_allclose(q[7:], robot.nominal_joint_positions(), atol=1e-15)
