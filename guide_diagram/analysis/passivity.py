@@ -408,10 +408,14 @@ def plot_passivity(ledger: dict, result: dict, path: str | Path) -> None:
     ax.legend(fontsize=8)
     ax = axes[2]
     S, S_B = ledger["S"], ledger["S_B"]
-    ax.plot(t, S, label="S (admittance port)")
-    ax.plot(t, S - np.minimum.accumulate(S), label="rise of S since its running min")
-    ax.plot(t, S_B - np.minimum.accumulate(S_B), lw=0.8, label="same, base port")
-    ax.plot(t, ledger["E"], "k--", lw=0.8, label="error bound E (cumulative)")
+    beyond = S - ledger["E"] - ledger["R"]
+
+    def rise(x: np.ndarray) -> np.ndarray:
+        return x - np.minimum.accumulate(x)
+
+    ax.plot(t, rise(S), label="rise of S since its running minimum")
+    ax.plot(t, rise(S_B), lw=0.8, label="same, base port")
+    ax.plot(t, rise(beyond), "k--", lw=0.8, label="same for S - E - R (passive if 0)")
     t0, t1 = result["excess_interval_s"]
     ax.axvspan(t0, t1, color="C3", alpha=0.15)
     ax.set_ylabel("excess [J]")
