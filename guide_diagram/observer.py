@@ -70,3 +70,10 @@ class DiscreteLowPass(LeafSystem):
         state.get_mutable_vector(self._state_index).SetFromVector(
             low_pass_step(y, self._raw_port.Eval(context), self._alpha)
         )
+
+
+# The momentum observer has its own module (one block per file); re-exported here so the
+# estimation chain is importable from one place (DESIGN.md: observer.MomentumObserver).
+from guide_diagram.momentum_observer import MomentumObserver  # noqa: E402
+
+__all__ = ["DiscreteLowPass", "MomentumObserver", "low_pass_bandwidth_hz", "low_pass_step"]
