@@ -51,7 +51,20 @@ momentum observer (default full leg dynamics, all legs) and the low-pass run as 
 closed loop; :func:`sweep_response` fits sines (plus offset and trend) to the filtered
 estimate and to the true force in the heading frame over whole periods and returns the
 complex gain per frequency; :func:`interpolate_bandwidth` finds the crossing of
-:math:`|H| = 1/\sqrt 2` (log-log interpolation between the bracketing frequencies).
+:math:`|H| = 1/\sqrt 2` (the ratio to the analytic chain interpolated between the bracketing
+frequencies, so that a sparse grid does not bias it; the plain log-log value is reported too).
+
+Measured (``guide-dog analyze estimator``, full sweep, 15 frequencies 0.025-1.2 Hz, 4 N each,
+80 s window): analytic 0.7958 Hz / 0.7824 s / 0.1600 Hz / chain 0.1541 Hz; linearised
+0.7978 Hz (+0.25 %, the 1 kHz recursion) / 0.782 s / 0.1600 Hz / 0.1541 Hz; simulated chain
+0.1529 Hz standing (-0.8 %) and 0.1523 Hz trotting in place (-1.2 %); simulated observer
+alone 0.791 Hz. Why not exact: standing, the estimate is 0.4 % low at every frequency (a
+static gain error of the reconstructed ground forces, not a dynamic effect: the ratio to the
+analytic gain is flat from 0.025 to 1.2 Hz), which moves the -3 dB point by 0.8 %; the
+phase lags the analytic chain by one low-pass sample (3.6 deg at 1 Hz), the state output of
+the Drake block. Trotting, the gait's 2 Hz ripple lies on the fit grid but outside the
+fitted frequencies, and the gain ratio wanders by 0.6 % (leg impacts and sway), 1.2 % in
+bandwidth. The quick sweep (0.1, 0.2, 0.3 Hz, 10 s) gives 0.153 Hz standing.
 """
 
 from __future__ import annotations

@@ -75,9 +75,10 @@ The verdict
 The reference term is an energy flow the paper's derivation does not have (it would vanish
 with :math:`\tfrac{d}{dt} p_R = \dot p_R`): the path reference acts as a second port. Its
 continuous part R(t) = :math:`\int_0^t e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid)
-is reported as ``reference_supply_J`` over the maximising interval. It is positive only in
-the first second of a run (the robot starts at rest while dp_R is already 0.5 m/s and p_C
-runs ahead of p_R: about 0.6 mJ) and strongly negative when the user holds back. ``passive``
+is reported as ``reference_supply_J`` over the maximising interval. Measured on
+slope-tank-ideal (150 s): -35.5 J in total, strongly negative when the user holds the robot
+back (p_R stalls ahead of p_C), positive parts 6 mJ, 4 mJ of it in the first second (the
+robot starts at rest while dp_R is already 0.5 m/s and p_C runs ahead of p_R). ``passive``
 is true when S never rises by more than the discretisation error plus the reference supply
 over any interval,
 
@@ -93,7 +94,21 @@ every stiffness injection that the damping does not cover over the same interval
 test on the base port gives ``base_port_passive``, and ``tracking_term_abs_J`` =
 :math:`\int |(p_C - p_B)^T K_P \hat w|` measures how far the run is from the tracking
 assumption the paper uses to drop that term (``tracking_term_relative``: the same over
-:math:`\int |(\dot p_C - \dot p_R)^T \hat w|`).
+:math:`\int |(\dot p_C - \dot p_R)^T \hat w|`). The term is evaluated with the alignment
+the command uses, :math:`(p_{C,k+1} - p_{B,k})^T K_P \hat w_k` (u_k is computed from the new
+p_C and the measured p_B; the logged p_C - p_B of one tick is :math:`-\dot p_C dt` in
+steady tracking, an artefact of the sampling).
+
+Measured (150 s runs, 100 Hz logs): slope-tank-ideal is passive, its largest rise of S is
+0.0427 J over the first 0.13 s (the tank's rectangle rule over-counting the damping loss
+while e_v decays from -0.5 m/s), against an error bound of 0.0422 J plus 0.0006 J of
+reference supply; tank-off-ideal is not, 0.671 J in the single tick at 10.31 s where the
+stiffness scale jumps from 1 to 1.49 while the user's pull-back leaves a 0.28 m pose error
+(0.73 J injected; error bound over that tick 0). The two runs follow the same trajectory
+(the tank never refused a rise there; it paid 0.75 J at 10.31 s, 3.0 -> 2.25 J). On the
+ideal base the tracking term is 0.52 J against 315 J of |port| energy (0.17 %), and the
+base port exceeds its bound by 1.5 mJ, so even there (dp_B - dp_R, w_hat) is passive only
+approximately.
 """
 
 from __future__ import annotations
