@@ -35,7 +35,9 @@ Choices where the brief is silent:
   (``KilledWorker``).
 * ``wall_time_s`` is the simulation's wall time (``Simulator.AdvanceTo``, as in
   ``summary.json``); ``trial_time_s`` the whole trial in the worker (building the
-  diagram included); ``worker_max_rss_mb`` the worker's peak resident memory so far.
+  diagram included) and ``trial_cpu_s`` its CPU time (the part of ``trial_time_s`` that
+  does not depend on what else the machine runs); ``worker_max_rss_mb`` the worker's
+  peak resident memory so far.
 * A rerun with the same ``--out`` skips the (subject, test) pairs already in the file,
   failed ones included (delete their rows to retry them). ``DIR/study.json`` keeps the
   settings that change results (design, seed, locomotion, duration); a rerun with other
@@ -44,7 +46,8 @@ Choices where the brief is silent:
 The 27 scenarios of the full design are those of :mod:`guide_diagram.study_scenarios`
 with the policy letters of the level combination (:func:`design_scenario`); for the
 nine combinations of Table I they are the ``study-test-N`` scenarios themselves.
-``study analyze`` reads tests 1–9 only, so it applies to L9 studies.
+``study analyze`` reads tests 1–9 only, so it applies to L9 studies;
+:func:`analyze_trials` gives the Interaction Friedman tables of either design.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import math
 import multiprocessing
 import os
 import resource
@@ -68,16 +72,24 @@ import numpy as np
 
 from guide_diagram.study import (
     CSV_COLUMNS,
+    FACTORS,
     POLICY_LETTERS,
     StudyTest,
+    friedman_table,
     full_factorial_design,
     l9_design,
+    level_labels,
+    level_means,
 )
 
 DESIGNS: tuple[str, ...] = ("l9", "full")
 LOCOMOTIONS: tuple[str, ...] = ("trot", "ideal")
 TRIALS_FILE = "trials.csv"
 SETTINGS_FILE = "study.json"
+#: Local worker processes are replaced after about this many trials each: a trial leaves
+#: about 7 MB behind in its process (measured on ideal study trials: 365 MB after the
+#: first trial, +7.1 MB per trial), so a long study would grow each worker without bound.
+MAX_TRIALS_PER_WORKER = 40
 #: How long to try to reach a dask scheduler before giving up.
 DASK_CONNECT_TIMEOUT = "20s"
 #: Settings that change the results: a rerun into the same directory must repeat them.
@@ -89,7 +101,7 @@ LEVEL_COLUMNS: tuple[str, ...] = (
 OBJECTIVE_COLUMNS: tuple[str, ...] = (
     "max_force", "tracking_error_mean", "tracking_error_max", "time_to_complete",
     "completed", "fell", "stop_time", "resume_time", "simulated_time", "wall_time_s",
-    "trial_time_s", "trial_seed", "worker", "worker_max_rss_mb", "error",
+    "trial_time_s", "trial_cpu_s", "trial_seed", "worker", "worker_max_rss_mb", "error",
 )
 #: Column order of ``trials.csv``.
 TRIAL_COLUMNS: tuple[str, ...] = (*CSV_COLUMNS, *LEVEL_COLUMNS, *OBJECTIVE_COLUMNS)
@@ -263,7 +275,7 @@ def run_trial(spec: TrialSpec) -> dict[str, object]:
 
     Any exception of building or running the diagram is recorded in ``error``.
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     try:
         from guide_diagram.diagram import run
 
@@ -272,6 +284,7 @@ def run_trial(spec: TrialSpec) -> dict[str, object]:
     except Exception as e:  # noqa: BLE001 (a trial's failure is data, not a crash)
         row = failed_row(spec, e)
     row["trial_time_s"] = time.perf_counter() - start
+    row["trial_cpu_s"] = time.process_time() - cpu_start
     row.update(_worker_cells())
     return row
 
@@ -395,7 +408,14 @@ def _run_local(
     specs: Sequence[TrialSpec], trial_fn: Callable[[TrialSpec], dict], workers: int,
     emit: Callable[[dict], None],
 ) -> None:
-    """Run ``specs`` on ``workers`` spawned processes; isolate trials that kill a worker."""
+    """Run ``specs`` on ``workers`` spawned processes; isolate trials that kill a worker.
+
+    At most ``workers`` trials run at a time (so a pool that breaks takes only running
+    trials with it). After ``MAX_TRIALS_PER_WORKER * workers`` trials a pool is retired
+    (it finishes its running trials, then its processes exit) and a fresh one takes the
+    next trials; this is done here rather than with ``max_tasks_per_child``, which can
+    deadlock on Python 3.11-3.13 (CPython issue gh-115634).
+    """
     context = multiprocessing.get_context("spawn")
 
     def new_pool(n: int) -> ProcessPoolExecutor:
@@ -403,52 +423,60 @@ def _run_local(
 
     pending = deque(specs)
     suspects: deque[TrialSpec] = deque()  # trials running when a pool broke
-    running: dict[Future, tuple[TrialSpec, bool]] = {}  # future -> (spec, in quarantine)
+    running: dict[Future, tuple[TrialSpec, ProcessPoolExecutor]] = {}
     pool = new_pool(workers)
-    quarantine: ProcessPoolExecutor | None = None
+    pool_trials = 0
+    quarantine: ProcessPoolExecutor | None = None  # one worker, one suspect at a time
+    pools = [pool]
     try:
         while pending or suspects or running:
-            in_pool = sum(1 for _, q in running.values() if not q)
-            # At most one trial per worker, so a broken pool takes only running trials.
-            while pending and in_pool < workers:
+            in_flight = sum(1 for _, owner in running.values() if owner is not quarantine)
+            while pending and in_flight < workers:
+                if pool_trials >= MAX_TRIALS_PER_WORKER * workers:
+                    pool.shutdown(wait=False)  # its running trials still finish
+                    pool, pool_trials = new_pool(workers), 0
+                    pools.append(pool)
                 spec = pending.popleft()
-                running[pool.submit(trial_fn, spec)] = (spec, False)
-                in_pool += 1
-            if suspects and not any(q for _, q in running.values()):
-                quarantine = quarantine or new_pool(1)
+                running[pool.submit(trial_fn, spec)] = (spec, pool)
+                pool_trials += 1
+                in_flight += 1
+            if suspects and not any(owner is quarantine for _, owner in running.values()):
+                if quarantine is None:
+                    quarantine = new_pool(1)
+                    pools.append(quarantine)
                 spec = suspects.popleft()
-                running[quarantine.submit(trial_fn, spec)] = (spec, True)
+                running[quarantine.submit(trial_fn, spec)] = (spec, quarantine)
             done, _ = wait(running, return_when=FIRST_COMPLETED)
-            pool_broke = False
+            broken: set[int] = set()
             for future in done:
-                spec, quarantined = running.pop(future)
+                spec, owner = running.pop(future)
                 try:
                     emit(future.result())
                 except BrokenProcessPool as e:
-                    if quarantined:
+                    if owner is quarantine:
                         emit(failed_row(spec, f"worker process died ({e})"))
-                        quarantine.shutdown(wait=False, cancel_futures=True)
                         quarantine = None
                     else:
                         suspects.append(spec)
-                        pool_broke = True
+                    broken.add(id(owner))
                 except Exception as e:  # noqa: BLE001 (raised by trial_fn itself)
                     emit(failed_row(spec, e))
-            if pool_broke:
-                for future, (spec, quarantined) in list(running.items()):
-                    if quarantined:
-                        continue
-                    del running[future]
-                    if future.done() and not future.cancelled() and future.exception() is None:
-                        emit(future.result())
-                    else:
-                        suspects.append(spec)
-                pool.shutdown(wait=False, cancel_futures=True)
-                pool = new_pool(workers)
+            if not broken:
+                continue
+            for future, (spec, owner) in list(running.items()):
+                if id(owner) not in broken:
+                    continue
+                del running[future]
+                if future.done() and not future.cancelled() and future.exception() is None:
+                    emit(future.result())
+                else:
+                    suspects.append(spec)
+            if id(pool) in broken:
+                pool, pool_trials = new_pool(workers), 0
+                pools.append(pool)
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
-        if quarantine is not None:
-            quarantine.shutdown(wait=False, cancel_futures=True)
+        for p in pools:
+            p.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_dask(
@@ -590,3 +618,55 @@ def run_study(
         ran=len(todo), failed=counts["failed"], fell=counts["fell"],
         wall_time_s=time.perf_counter() - start,
     )
+
+
+# ------------------------------------------------------------------------- analysis
+
+
+def analyze_trials(
+    csv_path: str | Path, design: str | None = None, drop_incomplete: bool = False
+) -> dict:
+    """Interaction Friedman tables of a ``trials.csv`` of either design.
+
+    Returns ``{"interaction": {factor: friedman entry}, "subjects": [...], "dropped":
+    [...]}`` (entries as in ``friedman.json``; the subjects used and those left out).
+
+    The same statistics as :func:`guide_diagram.study.analyze` (each subject's mean over
+    the tests at each level, then the Friedman table), with the level structure of
+    ``design`` (default: the one in ``study.json`` next to the file), so it also reads
+    the 27 tests of the full design. Subjects missing a test or an interaction value
+    (failed or fallen trials) raise, or are left out with ``drop_incomplete``.
+
+    Raises:
+        ValueError: naming the file, for incomplete subjects (without ``drop_incomplete``),
+            tests outside the design, or fewer than 2 complete subjects.
+    """
+    csv_path = Path(csv_path)
+    if design is None:
+        settings_path = csv_path.parent / SETTINGS_FILE
+        if not settings_path.exists():
+            raise ValueError(f"design: not given and {settings_path} does not exist")
+        design = json.loads(settings_path.read_text())["design"]
+    tests = design_tests(design)
+    values: dict[str, dict[int, float]] = {}
+    for number, row in enumerate(read_trials(csv_path), start=2):
+        test = int(row["test"])
+        if not 1 <= test <= len(tests):
+            raise ValueError(f"{csv_path}: line {number}: test {test} is not in design {design}")
+        cell = row["interaction"]
+        values.setdefault(row["subject"], {})[test] = float(cell) if cell else math.nan
+    complete, incomplete = [], []
+    for subject, by_test in values.items():
+        ok = len(by_test) == len(tests) and all(np.isfinite(v) for v in by_test.values())
+        (complete if ok else incomplete).append(subject)
+    if incomplete and not drop_incomplete:
+        raise ValueError(f"{csv_path}: subject(s) {incomplete} lack a test or an interaction "
+                         "value (failed or fallen trials); use drop_incomplete")
+    if len(complete) < 2:
+        raise ValueError(f"{csv_path}: {len(complete)} complete subject(s), the Friedman "
+                         "test needs at least 2")
+    matrix = np.array([[values[s][t.test] for t in tests] for s in complete])
+    return {"interaction": {
+        f: friedman_table(level_means(matrix, f, tests)).to_dict(level_labels(f))
+        for f in FACTORS
+    }, "subjects": complete, "dropped": incomplete}

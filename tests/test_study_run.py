@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from guide_diagram import cli, study, study_run
-from guide_diagram.human import PARTICIPANT_RANGES
-from guide_diagram.study_scenarios import study_path, study_scenario
+
+# pydrake is imported inside the tests only: the spawned workers import this module to
+# find fake_trial and faulty_trial, and should start quickly.
 
 # ----------------------------------------------------- trial functions for the workers
 # Module level, so the spawned workers can import them by name.
@@ -29,6 +30,7 @@ def fake_trial(spec: study_run.TrialSpec) -> dict:
     }
     row = study_run.summary_row(spec, summary)
     row["trial_time_s"] = 0.001
+    row["worker"] = str(os.getpid())
     return row
 
 
@@ -54,6 +56,8 @@ def _by_key(rows) -> dict[tuple[str, int], dict[str, str]]:
 
 
 def test_participants_are_deterministic_per_seed_and_inside_their_ranges():
+    from guide_diagram.human import PARTICIPANT_RANGES
+
     a = study_run.participant_parameters(0, 1)
     assert a == study_run.participant_parameters(0, 1)
     assert a != study_run.participant_parameters(0, 2)
@@ -77,6 +81,8 @@ def test_trial_specs_run_participant_by_participant_with_one_parameter_set_each(
 
 
 def test_design_scenarios_of_the_full_factorial():
+    from guide_diagram.study_scenarios import study_path, study_scenario
+
     l9 = {(t.path, t.stiffness, t.damping): t.test for t in study.l9_design()}
     full = study_run.design_tests("full")
     assert len({t.label for t in full}) == 27
@@ -97,6 +103,8 @@ def test_design_scenarios_of_the_full_factorial():
 
 
 def test_trial_scenario_carries_the_participant_and_the_trial_seed():
+    from guide_diagram.study_scenarios import study_scenario
+
     spec = study_run.trial_specs("full", 1, seed=3, locomotion="trot", duration=5.0)[13]
     sc = study_run.trial_scenario(spec)
     for name, value in spec.human.items():
@@ -150,11 +158,14 @@ def test_rows_are_written_as_trials_finish(tmp_path):
     assert set(data.values) == {"interaction"} and data.subjects == ("S01", "S02")
 
 
-def test_rerun_skips_done_rows_and_repairs_a_cut_last_line(tmp_path):
+def test_rerun_skips_done_rows_and_repairs_a_cut_last_line(tmp_path, monkeypatch):
     kwargs = dict(seed=1, workers=1, locomotion="ideal", progress=False, trial_fn=fake_trial)
+    monkeypatch.setattr(study_run, "MAX_TRIALS_PER_WORKER", 4)
     first = study_run.run_study(tmp_path, participants=1, **kwargs)
     assert first.ran == 9
     path = tmp_path / "trials.csv"
+    workers = [r["worker"] for r in _rows(path)]  # a worker process per 4 trials
+    assert [workers.count(w) for w in dict.fromkeys(workers)] == [4, 4, 1]
     text = path.read_text()
     last = text.rstrip("\n").rsplit("\n", 1)[1]
     path.write_text(text[: len(text) - len(last) // 2 - 1])  # a crash while writing a row
@@ -202,6 +213,25 @@ def test_failed_and_crashed_trials_are_recorded_and_the_others_complete(tmp_path
     code = cli.main(["study", "analyze", str(tmp_path / "trials.csv"), "--out",
                      str(tmp_path / "analysis"), "--drop-incomplete"])
     assert code == 0 and (tmp_path / "analysis" / "friedman.json").exists()
+
+
+def test_analyze_trials_matches_study_analyze_on_l9_and_reads_the_full_design(tmp_path):
+    kwargs = dict(participants=3, seed=2, workers=2, locomotion="ideal", progress=False,
+                  trial_fn=fake_trial)
+    study_run.run_study(tmp_path / "l9", **kwargs)
+    mine = study_run.analyze_trials(tmp_path / "l9" / "trials.csv")
+    theirs = study.analyze(tmp_path / "l9" / "trials.csv")["interaction"]
+    assert json.dumps(mine["interaction"], sort_keys=True) == json.dumps(theirs, sort_keys=True)
+    study_run.run_study(tmp_path / "full", design="full", **kwargs)
+    full = study_run.analyze_trials(tmp_path / "full" / "trials.csv")
+    assert full["subjects"] == ["S01", "S02", "S03"]
+    # fake_trial adds 0.1 * test, and the full design numbers the tests with damping
+    # fastest, so every subject ranks C0 < C1 < C2 and B0 < B1 < B2 and A0 < A1 < A2.
+    for factor, prefix in (("path", "A"), ("stiffness", "B"), ("damping", "C")):
+        ranks = full["interaction"][factor]["mean_ranks"]
+        assert [ranks[f"{prefix}{j}"] for j in range(3)] == [1.0, 2.0, 3.0]
+    with pytest.raises(ValueError, match="not in design l9"):
+        study_run.analyze_trials(tmp_path / "full" / "trials.csv", design="l9")
 
 
 # --------------------------------------------------------------- real (short) trials
