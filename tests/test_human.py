@@ -509,3 +509,16 @@ def test_closed_loop_grip_force_is_the_ideal_bases_applied_wrench(user_stop_run)
         np.testing.assert_allclose(logs["w_true"][i], expected, rtol=1e-9, atol=1e-9)
     # No violent oscillation of the coupled user-admittance loop.
     assert np.max(np.linalg.norm(logs["f_grip"][:, :2], axis=1)) < 100.0  # [N]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("test", [4, 7])
+def test_study_trial_on_the_ideal_base_stop_and_resume(test):
+    """The study's own timing (stop at 20 s for 3 s) with the camera's slope estimate, on
+    the ideal base: A1 (the curve, N/D) and A2 (uphill, U/D). About 25 s each."""
+    scenario = load_scenario(f"study-test-{test}", overrides="locomotion: ideal\nduration: 27.0\n")
+    logs, summary = run(scenario)
+    assert summary["stop_time"] is not None and summary["stop_time"] < 2.0
+    assert summary["resume_time"] is not None and math.isfinite(summary["resume_time"])
+    t = logs["t"]
+    assert np.mean(along_path_velocity(logs)[(t > 25.0)]) > 0.2
