@@ -189,7 +189,8 @@ def test_tank_run_is_passive_and_tank_off_is_not(ideal_runs):
     assert off["max_storage_excess_J"] > 10 * off["integration_error_J"]
     assert off["injected_energy_J"] >= off["max_storage_excess_J"]
     assert off["max_storage_excess_from_start_J"] < off["max_storage_excess_J"]
-    for key in ("max_storage_excess_J", "passive", "port_energy_J", "base_port_energy_J",
+    for key in ("max_storage_excess_J", "passive", "passive_strict", "reference_supply_J",
+                "port_energy_J", "base_port_energy_J",
                 "base_port_max_storage_excess_J", "base_port_passive", "tracking_term_abs_J",
                 "injected_energy_J", "reference_term_J", "excess_definition", "error_bound"):
         assert key in tank and key in off, key

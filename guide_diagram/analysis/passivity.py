@@ -87,6 +87,9 @@ over any interval,
     \max_{t_0 \le t} \big[(S - E - R)(t) - (S - E - R)(t_0)\big] \le 10^{-9}\ J
 
 (``excess_beyond_error_J``); ``integration_error_J`` is E over the maximising interval of S.
+``passive_strict`` is the same test without the reference supply (the reference counted as
+part of the system, not as a port): slope-tank-ideal fails it by 0.6 mJ (the start-up), and
+on the walking robot, whose tracking couples into p_R, the reference supply reaches joules.
 With a tank this checks that the tank's bookkeeping follows eq. 5 with the stiffness change
 actually applied, that the yaw damping only dissipates and that the saturation only removes
 energy (what is left of dS once the error terms are taken out); without a tank it exposes
@@ -296,6 +299,7 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
 def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray) -> dict:
     excess, i0, i1 = interval_excess(S)
     beyond, _, _ = interval_excess(S - E - R)
+    strict, _, _ = interval_excess(S - E)
     return {
         "max_storage_excess_J": excess,
         "max_storage_excess_from_start_J": float(np.max(S)),
@@ -304,6 +308,8 @@ def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray) -
         "reference_supply_J": float(R[i1] - R[i0]),
         "excess_beyond_error_J": beyond,
         "passive": bool(beyond <= FLOAT_TOLERANCE_J),
+        "excess_beyond_error_strict_J": strict,
+        "passive_strict": bool(strict <= FLOAT_TOLERANCE_J),
     }
 
 
@@ -341,7 +347,8 @@ def analyze_logs(logs: dict[str, np.ndarray], summary: dict) -> tuple[dict, dict
         ),
         "passive_rule": (
             "passive iff over every interval S rises by at most E plus the continuous "
-            "reference supply R = int e_p^T K (dp_R - d/dt p_R) (the path reference's port)"
+            "reference supply R = int e_p^T K (dp_R - d/dt p_R) (the path reference's port); "
+            "passive_strict: at most E"
         ),
         **main,
         "integration_error_total_J": float(L["E"][-1]),
