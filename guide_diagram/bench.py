@@ -21,6 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram import robot
+from guide_diagram.locomotion.controller import TrotParams
 from guide_diagram.walking import simulate_walk
 
 #: Joint PD gains of the standing benchmark (N m/rad, N m s/rad).
@@ -51,9 +52,11 @@ def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = N
     return duration / (time.perf_counter() - start)
 
 
-def rtf_walk(duration: float = 5.0, time_step: float = 1e-3) -> float:
-    """Real-time factor of the trot controller walking 0.5 m/s on flat ground."""
-    _, summary = simulate_walk((0.5, 0.0, 0.0), duration=duration, time_step=time_step)
+def rtf_walk(duration: float = 5.0, time_step: float = 1e-3, period: float = 0.002) -> float:
+    """Real-time factor of the trot controller (tick ``period``) walking 0.5 m/s, flat."""
+    _, summary = simulate_walk(
+        (0.5, 0.0, 0.0), duration=duration, time_step=time_step, params=TrotParams(period=period)
+    )
     if summary["fell"]:
         raise RuntimeError("the robot fell during the walking benchmark")
     return float(summary["rtf"])
