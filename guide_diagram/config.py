@@ -282,6 +282,7 @@ class HumanParams:
     pull_reference: float = 35.0
     walk_time_constant: float = 1.2
     stop_time_constant: float = 0.2
+    hold_time_constant: float = 2.0
     gait_frequency: float = 1.8
     oscillation_amplitude: float = 3.0
     period: float = 0.005
@@ -290,6 +291,7 @@ class HumanParams:
     def validate(self, prefix: str = "human") -> None:
         for name in ("mass", "preferred_speed", "arm_stiffness", "arm_damping",
                      "pull_reference", "walk_time_constant", "stop_time_constant",
+                     "hold_time_constant",
                      "gait_frequency", "period"):
             _positive(getattr(self, name), f"{prefix}.{name}")
         _require(0.0 < self.lateral_ratio <= 1.0,

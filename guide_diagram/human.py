@@ -16,8 +16,9 @@ no human model):
 
 (R the handle's heading, r = ``lateral_ratio``: the arm is softer across the handle)
 with f_pull the spring part of f_arm, the tension felt in the arm, delta the reaction delay and
-v_des scaled by a hold-back factor, set to zero during a scripted stop or reversed when
-the user pulls back (braced on the legs: time constant ``stop_time_constant`` then).
+v_des scaled by a hold-back factor, reversed when the user pulls back, and during a
+scripted stop v_des = (p_stop - p_H) / ``hold_time_constant`` (the user stands where the
+stop began); braced on the legs, v_des is tracked with ``stop_time_constant`` then.
 While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1)
 along the user's velocity rides on the handle force. The user starts at rest, hand at the grip.
 """
@@ -158,6 +159,8 @@ class HumanModel(LeafSystem):
         self._walker_index = self.DeclareDiscreteState(BasicVector([p0[0], p0[1], 0.0, 0.0]))
         # Ring buffer of the felt pull (2 per sample) followed by the write index.
         self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
+        # Where a stopped user stands (x, y) and whether a stop is under way (0 / 1).
+        self._anchor_index = self.DeclareDiscreteState(3)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         self.DeclareVectorOutputPort(
             "force", 3, self._calc_force,
@@ -189,7 +192,17 @@ class HumanModel(LeafSystem):
             felt = pull_now
 
         planted, factor = walking_mode(p, t)
-        v_des = desired_velocity(felt, p, factor)
+        anchor = context.get_discrete_state(self._anchor_index).get_value()
+        if planted and factor == 0.0:
+            # Stopped: stand where the stop began (the feet hold the user there).
+            if anchor[2] < 0.5:
+                anchor = np.array([p_H[0], p_H[1], 1.0])
+                state.get_mutable_vector(self._anchor_index).SetFromVector(anchor)
+            v_des = (anchor[:2] - p_H) / p.hold_time_constant
+        else:
+            if anchor[2] > 0.5:
+                state.get_mutable_vector(self._anchor_index).SetAtIndex(2, 0.0)
+            v_des = desired_velocity(felt, p, factor)
         tau = p.stop_time_constant if planted else p.walk_time_constant
         a = f_arm / p.mass + (v_des - v_H) / tau
         v_next = v_H + self._dt * a

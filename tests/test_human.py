@@ -316,13 +316,23 @@ def test_stop_decays_with_the_stop_time_constant_then_walking_resumes():
     # Walking: updates n..k (k = 800 at t = 4.0) of the first-order law towards v_pref.
     v_before = walking_speed(800 - n + 1)
     np.testing.assert_allclose(state_at(4.0025)[2:], v_before * d, rtol=1e-6)
-    # Stopped: planted, v_des = 0, decays with the stop time constant.
-    for j in (1, 20, 100, 400):
-        t = 4.0025 + j * DT
-        np.testing.assert_allclose(state_at(t)[2:], v_before * a_stop**j * d, rtol=1e-6,
-                                   atol=1e-8)
-    v_stopped = v_before * a_stop**400
-    assert v_stopped < 1e-3 * v_pref  # 2 s = 10 stop time constants
+    # Stopped: planted at the spot where the stop began, v_des = (p_stop - p) / tau_hold,
+    # tracked with the stop time constant; the steps of that law computed by hand.
+    x0 = state_at(4.0025)
+    anchor, pos, vel = x0[:2].copy(), x0[:2].copy(), x0[2:].copy()
+    checks = {1, 20, 100, 400}
+    for j in range(1, 401):
+        v_des = (anchor - pos) / p.hold_time_constant
+        vel = vel + DT * (v_des - vel) / p.stop_time_constant
+        pos = pos + DT * vel
+        if j in checks:
+            np.testing.assert_allclose(state_at(4.0025 + j * DT), np.r_[pos, vel],
+                                       rtol=1e-6, atol=1e-8)
+    assert np.linalg.norm(vel) < 0.05 * v_pref  # nearly at rest after 2 s
+    assert np.linalg.norm(pos - anchor) < 0.2 * v_before  # stays near where it stopped
+    assert a_stop < 1.0
+    np.testing.assert_allclose(vel, (vel @ d) * d, atol=1e-12)  # still along the pull
+    v_stopped = float(vel @ d)
     # Resumes at 6.0025: back towards v_pref with the walking time constant.
     for j in (1, 100, 400):
         t = 6.0025 + j * DT
@@ -485,9 +495,8 @@ def test_closed_loop_robot_stops_with_the_user_and_resumes(user_stop_run):
     stopped = (t >= 5.0 + summary["stop_time"] + 0.25) & (t < 8.0)
     assert np.max(np.abs(speed[stopped])) < 0.1
     assert np.mean(speed[(t > 10.0) & (t < 12.0)]) > 0.3  # walking again
-    # The user (hand state) slows down while stopped (a planted user still gives way to the
-    # robot's pull: v_des = 0 is tracked with the stop time constant, there is no anchor),
-    # and walks before and after.
+    # The user (hand state) slows down while stopped (held near the spot where the stop
+    # began), and walks before and after.
     hand_speed = np.linalg.norm(logs["p_H"][:, 2:], axis=1)
     walking = np.mean(hand_speed[(t > 3.0) & (t < 5.0)])
     assert walking > 0.3
