@@ -147,7 +147,10 @@ def summarize(
         "stiffness_policy": scenario.stiffness_policy,
         "damping_policy": scenario.damping_policy,
         "tank_enabled": scenario.tank.enabled,
-        "admittance": built.admittance_params.summary(),
+        "admittance": {
+            **built.admittance_params.summary(),
+            "kp": [float(k) for k in built.admittance_params.kp],
+        },
     }
     summary.update(generic_metrics(built, logs))
     summary.update(user_stop_metrics(built, logs))
