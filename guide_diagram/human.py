@@ -141,9 +141,11 @@ class HumanModel(LeafSystem):
         - human_state
 
     ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W (yaw: the handle's heading).
-    ``force`` is the force of the hand on the grip in F_W (3, z = 0), a direct function of
-    the grip state, the walker state and time; ``human_state`` = (x, y, v_x, v_y) of the
-    hand (state). Discrete at ``params.period`` (semi-implicit Euler), with the felt pull
+    ``force`` is the force of the hand on the grip in F_W (3, z = 0), computed at each
+    update from the grip state and the new walker state and held for one period (a
+    zero-order hold at 200 Hz: cheap, and with the arm damping over the robot's mass,
+    D dt / m = 0.02, far from any sampling instability); ``human_state`` = (x, y, v_x, v_y)
+    of the hand. Discrete at ``params.period`` (semi-implicit Euler), with the felt pull
     kept in a ring buffer of reaction_delay / period samples (state, so runs are
     deterministic and restartable).
     """
@@ -161,13 +163,10 @@ class HumanModel(LeafSystem):
         self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
         # Where a stopped user stands (x, y) and whether a stop is under way (0 / 1).
         self._anchor_index = self.DeclareDiscreteState(3)
+        # The force on the grip, computed at each update and held until the next.
+        self._force_index = self.DeclareDiscreteState(3)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "force", 3, self._calc_force,
-            prerequisites_of_calc={
-                self._grip_port.ticket(), self.xd_ticket(), self.time_ticket()
-            },
-        )
+        self.DeclareStateOutputPort("force", self._force_index)
         self.DeclareStateOutputPort("human_state", self._walker_index)
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
@@ -210,13 +209,7 @@ class HumanModel(LeafSystem):
         state.get_mutable_vector(self._walker_index).SetFromVector(
             [p_next[0], p_next[1], v_next[0], v_next[1]]
         )
-
-    def _calc_force(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(
-            force_on_robot(
-                self._grip_port.Eval(context),
-                context.get_discrete_state(self._walker_index).get_value(),
-                self._params,
-                context.get_time(),
-            )
+        state.get_mutable_vector(self._force_index).SetFromVector(
+            force_on_robot(grip, np.array([p_next[0], p_next[1], v_next[0], v_next[1]]), p,
+                           t + self._dt)
         )

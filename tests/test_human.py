@@ -245,7 +245,7 @@ def _human_with_grip(params: HumanParams, grip_source: LeafSystem, p0=(0.0, 0.0)
     return human, simulator, state_at
 
 
-def test_system_ports_initial_state_and_force_feedthrough():
+def test_system_ports_initial_state_and_held_force():
     p = HumanParams()
     human = HumanModel(p, [2.0, -1.0, 0.3])  # a pose (x, y, yaw) is accepted: x, y used
     assert human.GetInputPort("grip_state").size() == _grip_size() >= 4
@@ -256,13 +256,20 @@ def test_system_ports_initial_state_and_force_feedthrough():
     human.GetInputPort("grip_state").FixValue(ctx, grip)
     np.testing.assert_array_equal(human.GetOutputPort("human_state").Eval(ctx),
                                   [2.0, -1.0, 0.0, 0.0])
+    # The force is state, zero before the first update ...
+    np.testing.assert_array_equal(human.GetOutputPort("force").Eval(ctx), np.zeros(3))
+    grip_port = human.GetInputPort("grip_state").get_index()
+    for name in ("force", "human_state"):
+        assert not human.HasDirectFeedthrough(grip_port, human.GetOutputPort(name).get_index())
+    # ... and after one update it is the force law at the new walker state.
+    from pydrake.systems.analysis import Simulator
+
+    simulator = Simulator(human, ctx)
+    simulator.AdvanceTo(p.period / 2)  # the update at t = 0
+    walker = human.GetOutputPort("human_state").Eval(ctx)
     np.testing.assert_allclose(
         human.GetOutputPort("force").Eval(ctx),
-        force_on_robot(grip, np.array([2.0, -1.0, 0.0, 0.0]), p, 0.0), rtol=1e-15)
-    grip_port = human.GetInputPort("grip_state").get_index()
-    assert human.HasDirectFeedthrough(grip_port, human.GetOutputPort("force").get_index())
-    assert not human.HasDirectFeedthrough(
-        grip_port, human.GetOutputPort("human_state").get_index())
+        force_on_robot(grip, walker, p, p.period), rtol=1e-15)
 
 
 def test_invalid_params_raise_in_the_constructor():
