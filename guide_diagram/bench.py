@@ -6,7 +6,7 @@ plant, contact model and time step as the walking runs, with no Python in the lo
 the ceiling the Python controller is measured against. ``rtf_walk`` is the trot controller
 walking at 0.5 m/s on flat ground. Both are measured in one process by :func:`run_bench`
 (simulated time over wall time of ``Simulator.AdvanceTo``, after ``Initialize``; building
-and the first-call costs are left out).
+and the first-call costs are left out; optionally the best of a few alternating runs).
 """
 
 from __future__ import annotations
@@ -62,14 +62,23 @@ def rtf_walk(duration: float = 5.0, time_step: float = 1e-3, period: float = 0.0
     return float(summary["rtf"])
 
 
-def run_bench(duration: float = 5.0, time_step: float = 1e-3) -> dict[str, float]:
-    """Both real-time factors measured in one run, and their ratio."""
-    physics = rtf_physics(duration, time_step)
-    walk = rtf_walk(duration, time_step)
+def run_bench(duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1) -> dict[str, float]:
+    """Both real-time factors measured in one run, and their ratio.
+
+    With ``repeats`` > 1 the two measurements alternate and the best of each is kept (as
+    ``timeit`` does): on a shared machine the fastest run is the one least slowed by others.
+    """
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    physics, walk = 0.0, 0.0
+    for _ in range(repeats):
+        physics = max(physics, rtf_physics(duration, time_step))
+        walk = max(walk, rtf_walk(duration, time_step))
     return {
         "rtf_physics": physics,
         "rtf_walk": walk,
         "walk_over_physics": walk / physics,
         "duration": duration,
         "time_step": time_step,
+        "repeats": repeats,
     }

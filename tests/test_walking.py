@@ -23,6 +23,8 @@ def test_rtf_physics_runs_and_validates():
     assert bench.rtf_physics(duration=0.2) > 0.0
     with pytest.raises(ValueError, match="duration"):
         bench.rtf_physics(duration=0.0)
+    with pytest.raises(ValueError, match="repeats"):
+        bench.run_bench(repeats=0)
 
 
 def test_handle_force_applies_the_force_at_the_grip():
