@@ -5,7 +5,8 @@ Usage: ``.venv/bin/python benchmarks/walking_scenarios.py [--duration S] [--peri
 
 Scenarios (0.5 m/s forward): ``walk-flat``, ``walk-uphill`` (start on the flat before the
 8.5 deg slope of the playground), ``walk-downhill`` (start on the plateau before the down
-slope), ``walk-turn`` (yaw rate 0.25 rad/s: a 2 m radius), ``pull-behind`` and
+slope), ``walk-turn`` (yaw rate 0.25 rad/s: a 2 m radius), ``walk-turn-slope`` (the same
+circle on the 8.5 deg ramp, across and along the slope), ``pull-behind`` and
 ``pull-side`` (a constant 50 N horizontal force at the handle grip, from behind / from the
 left, on flat ground).
 """
@@ -23,6 +24,11 @@ SCENARIOS = {
     "walk-uphill": {"terrain": "playground", "start_pose": (0.0, 0.0, 0.0)},
     "walk-downhill": {"terrain": "playground", "start_pose": (29.0, 0.0, 0.0)},
     "walk-turn": {"command": (SPEED, 0.0, SPEED / 2.0)},
+    "walk-turn-slope": {
+        "command": (SPEED, 0.0, SPEED / 2.0),
+        "terrain": "playground",
+        "start_pose": (8.0, -2.0, 0.0),  # a 2 m circle on the 8.5 deg ramp
+    },
     "pull-behind": {"handle_force_W": (-50.0, 0.0, 0.0)},
     "pull-side": {"handle_force_W": (0.0, 50.0, 0.0)},
 }
