@@ -255,12 +255,13 @@ class TrotMemory:
 
     @staticmethod
     def from_vector(x: np.ndarray) -> TrotMemory:
+        x = np.array(x)  # one copy; the fields are views of it
         return TrotMemory(
-            footholds=x[0:12].reshape(4, 3).copy(),
-            liftoff=x[12:24].reshape(4, 3).copy(),
+            footholds=x[0:12].reshape(4, 3),
+            liftoff=x[12:24].reshape(4, 3),
             was_stance=x[24:28] > 0.5,
             yaw_des=float(x[28]),
-            v_int=x[29:31].copy(),
+            v_int=x[29:31],
         )
 
     @staticmethod

@@ -150,14 +150,14 @@ def distribute_wrench(
     M = np.zeros((6 + n_beta, n_beta))
     R = r[legs]
     rx, ry, rz = R[:, 0:1], R[:, 1:2], R[:, 2:3]
-    M[0:3] = np.tile(E, legs.size)
+    M[0:3].reshape(3, legs.size, 4)[:] = E[:, None, :]
     M[3] = (ry * E[2] - rz * E[1]).ravel()  # moments r x e_k of the edges
     M[4] = (rz * E[0] - rx * E[2]).ravel()
     M[5] = (rx * E[1] - ry * E[0]).ravel()
     beta_min = f_min / 4.0
     S = np.asarray(weights, float)
     rhs = np.empty(6 + n_beta)
-    rhs[:6] = S * (np.asarray(wrench, float) - M[:6].sum(axis=1) * beta_min)
+    rhs[:6] = S * (np.asarray(wrench, float) - (M[:6] @ np.full(n_beta, beta_min)))
     M[:6] *= S[:, None]
     sqrt_reg = math.sqrt(regularization)
     np.fill_diagonal(M[6:], sqrt_reg)

@@ -54,7 +54,8 @@ def fit_ground_plane(points: np.ndarray) -> GroundPlane:
     if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 3:
         raise ValueError(f"points must be n x 3 with n >= 3, got {P.shape}")
     n = P.shape[0]
-    x0, y0 = float(P[:, 0].sum()) / n, float(P[:, 1].sum()) / n
+    ones = np.full(n, 1.0 / n)
+    x0, y0, z0 = (ones @ P).tolist()  # centroid (a matrix product: faster than 3 sums)
     dx, dy, z = P[:, 0] - x0, P[:, 1] - y0, P[:, 2]
     # Centred normal equations: a is the mean height, (b, c) solve a 2 x 2 system.
     sxx, syy, sxy = float(dx @ dx), float(dy @ dy), float(dx @ dy)
@@ -64,4 +65,4 @@ def fit_ground_plane(points: np.ndarray) -> GroundPlane:
     sxz, syz = float(dx @ z), float(dy @ z)
     b = (syy * sxz - sxy * syz) / det
     c = (sxx * syz - sxy * sxz) / det
-    return GroundPlane(float(z.sum()) / n, b, c, x0, y0)
+    return GroundPlane(z0, b, c, x0, y0)
