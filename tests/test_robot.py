@@ -110,3 +110,24 @@ def test_stands_under_cpp_pd():
     # Sags by the gravity load over the PD stiffness, but stays up and level.
     assert 0.50 < q[6] < robot.NOMINAL_BASE_HEIGHT
     assert abs(q[1]) < 1e-3 and abs(q[2]) < 1e-3
+
+
+def test_feet_are_spheres_with_friction_0_8():
+    from pydrake.geometry import Role, SceneGraph, Sphere
+
+    plant = MultibodyPlant(1e-3)
+    scene_graph = SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    model = robot.add_guide_dog(plant)
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    for leg in robot.LEGS:
+        frame_id = plant.GetBodyFrameIdOrThrow(plant.GetBodyByName(f"{leg}_SHANK", model).index())
+        (geometry_id,) = inspector.GetGeometries(frame_id, Role.kProximity)
+        shape = inspector.GetShape(geometry_id)
+        assert isinstance(shape, Sphere) and shape.radius() == pytest.approx(robot.FOOT_RADIUS)
+        friction = inspector.GetProximityProperties(geometry_id).GetProperty(
+            "material", "coulomb_friction"
+        )
+        assert friction.static_friction() == pytest.approx(0.8)
+        assert friction.dynamic_friction() == pytest.approx(0.8)
