@@ -137,7 +137,9 @@ def _add_ideal_body(
     builder: DiagramBuilder, scenario: Scenario, command: OutputPort, visualize: bool = False
 ) -> _Body:
     """IdealBase following u exactly; the admittance sees the low-passed applied wrench."""
-    base = builder.AddNamedSystem("ideal_base", IdealBase(scenario.start_pose))
+    base = builder.AddNamedSystem(
+        "ideal_base", IdealBase(scenario.start_pose, period=scenario.control_period)
+    )
     builder.Connect(command, base.GetInputPort("velocity_command"))
     robot_pose = base.GetOutputPort("robot_pose")
     grip = builder.AddNamedSystem("grip", PlanarGrip())

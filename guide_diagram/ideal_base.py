@@ -43,15 +43,21 @@ class IdealBase(LeafSystem):
         - robot_pose
         - base_velocity
 
-    Discrete state p_B = (x, y, yaw) in F_W and the twist being followed, updated every
-    ``period`` by :func:`integrate_body_twist` (exact for a command held over the step).
-    The admittance's command is itself held for 10 ms, so with the default 1 ms period the
-    only approximation is that a new command takes effect one base step (1 ms) after the
-    admittance computes it. ``robot_pose`` and ``base_velocity`` (the twist in F_B the base
-    is moving with) are state outputs.
+    The command u = (v_x, v_y, w_z) in F_B is the admittance's held state output: constant
+    between its ticks. The state is the pose p_k at the last update t_k (updates every
+    ``period``, aligned with the admittance's ticks), and the output is the exact motion
+    since then under the command now held,
+
+    .. math::  p_B(t) = \\operatorname{integrate}(p_k, u, t - t_k)
+
+    (:func:`integrate_body_twist`), so p_B is exact at every instant with only one update
+    per control tick: at t_{k+1} the update reads u_k (the value held over the step, since
+    Drake applies simultaneous updates from the pre-update state), and between ticks the
+    output uses the command just computed. ``robot_pose`` and ``base_velocity`` (= u, the
+    twist in F_B) depend on the command input, which is state upstream.
     """
 
-    def __init__(self, initial_pose: ArrayLike = (0.0, 0.0, 0.0), period: float = 1e-3) -> None:
+    def __init__(self, initial_pose: ArrayLike = (0.0, 0.0, 0.0), period: float = 0.01) -> None:
         super().__init__()
         pose0 = np.asarray(initial_pose, dtype=float)
         if pose0.shape != (3,) or not np.all(np.isfinite(pose0)):
@@ -60,16 +66,31 @@ class IdealBase(LeafSystem):
             raise ValueError(f"period must be > 0 (got {period})")
         self._period = period
         self._command_port = self.DeclareVectorInputPort("velocity_command", 3)
-        self._pose_index = self.DeclareDiscreteState(BasicVector(pose0))
-        self._twist_index = self.DeclareDiscreteState(3)
+        # (x, y, yaw) at the last update and the time of that update.
+        self._state_index = self.DeclareDiscreteState(BasicVector(np.r_[pose0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareStateOutputPort("robot_pose", self._pose_index)
-        self.DeclareStateOutputPort("base_velocity", self._twist_index)
+        tickets = {self._command_port.ticket(), self.xd_ticket(), self.time_ticket()}
+        self.DeclareVectorOutputPort(
+            "robot_pose", 3, self._calc_pose, prerequisites_of_calc=tickets
+        )
+        self.DeclareVectorOutputPort(
+            "base_velocity", 3, self._calc_base_velocity,
+            prerequisites_of_calc={self._command_port.ticket()},
+        )
+
+    def _pose_now(self, context: Context) -> np.ndarray:
+        x = context.get_discrete_state(self._state_index).get_value()
+        dt = context.get_time() - x[3]
+        u = self._command_port.Eval(context)
+        return integrate_body_twist(x[:3], u, dt) if dt > 0.0 else x[:3].copy()
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
-        u = self._command_port.Eval(context)
-        pose = context.get_discrete_state(self._pose_index).get_value()
-        state.get_mutable_vector(self._pose_index).SetFromVector(
-            integrate_body_twist(pose, u, self._period)
+        state.get_mutable_vector(self._state_index).SetFromVector(
+            np.r_[self._pose_now(context), context.get_time()]
         )
-        state.get_mutable_vector(self._twist_index).SetFromVector(u)
+
+    def _calc_pose(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._pose_now(context))
+
+    def _calc_base_velocity(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._command_port.Eval(context))

@@ -44,6 +44,8 @@ n_H = R_z(-heading) n_W, and
 positive uphill in the heading direction.
 """
 
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -146,7 +148,19 @@ class Profile:
 
 
 def profile(params: TerrainParams) -> Profile:
-    """Breakpoints and piece angles of the playground's height profile along x_W."""
+    """Breakpoints and piece angles of the playground's height profile along x_W.
+
+    Cached on the parameter values (ground-truth logging asks for it at 100 Hz).
+    """
+    return _profile_cached(dataclasses.astuple(params))
+
+
+@functools.lru_cache(maxsize=32)
+def _profile_cached(values: tuple) -> Profile:
+    return _build_profile(TerrainParams(*values))
+
+
+def _build_profile(params: TerrainParams) -> Profile:
     params.validate()
     if params.layout == "flat":
         return Profile(np.zeros(0), np.zeros(0), np.zeros(0))

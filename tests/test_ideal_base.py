@@ -15,7 +15,7 @@ import pytest
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem
 
 from guide_diagram import robot, terrain
 from guide_diagram.ideal_base import IdealBase, integrate_body_twist
@@ -100,36 +100,45 @@ def test_pure_rotation_and_pure_sideways_motion():
 
 
 class _CommandSchedule(LeafSystem):
-    """velocity_command = commands[k] for t in [k T, (k + 1) T) (held like the admittance)."""
+    """Discrete state u = commands[k] from the update at k T on (held like the admittance).
+
+    Like the admittance's command, the value is state: an update at k T sets it, and a
+    consumer updating at the same instant still reads the previous command.
+    """
 
     def __init__(self, commands, hold: float) -> None:
         super().__init__()
-        self._commands, self._hold = np.asarray(commands, float), hold
-        self.DeclareVectorOutputPort("command", 3, self._calc,
-                                     prerequisites_of_calc={self.time_ticket()})
+        self._commands = np.asarray(commands, float)
+        self._k = self.DeclareDiscreteState(1)
+        self._u = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(hold, 0.0, self._update)
+        self.DeclareStateOutputPort("command", self._u)
 
-    def _calc(self, context: Context, output: BasicVector) -> None:
-        k = min(int(context.get_time() / self._hold + 1e-9), len(self._commands) - 1)
-        output.SetFromVector(self._commands[k])
+    def _update(self, context: Context, state) -> None:
+        k = int(context.get_discrete_state(self._k).GetAtIndex(0))
+        state.get_mutable_vector(self._u).SetFromVector(
+            self._commands[min(k, len(self._commands) - 1)])
+        state.get_mutable_vector(self._k).SetAtIndex(0, k + 1)
 
 
-def test_ideal_base_follows_a_held_command_sequence_exactly():
-    """A new command every 0.1 s (10 base steps of 1 ms): the pose is the composition of
-    exact arcs, each command taking effect one base step after it appears."""
+@pytest.mark.parametrize("period", [1e-3, 0.01, 0.1])
+def test_ideal_base_follows_a_held_command_sequence_exactly(period):
+    """A new command every 0.1 s: the pose at any instant is the composition of exact arcs,
+    whatever the base's update period."""
     commands = [(0.5, 0.0, 0.0), (0.4, 0.1, 0.8), (0.0, 0.0, -1.5), (0.6, -0.2, 0.3)]
     start = (1.0, -1.0, 0.4)
     builder = DiagramBuilder()
-    base = builder.AddSystem(IdealBase(start, period=1e-3))
+    base = builder.AddSystem(IdealBase(start, period=period))
     source = builder.AddSystem(_CommandSchedule(commands, hold=0.1))
     builder.Connect(source.get_output_port(), base.GetInputPort("velocity_command"))
     simulator = Simulator(builder.Build())
     ctx = base.GetMyContextFromRoot(simulator.get_context())
-    simulator.AdvanceTo(0.4 - 0.5e-3)  # the updates at 0, 1, ..., 399 ms
+    t_end = 0.4 - 0.0137  # between updates: the output integrates the command held now
+    simulator.AdvanceTo(t_end)
     pose = base.GetOutputPort("robot_pose").Eval(ctx)
-    # Each command is integrated over its 100 updates, i.e. for 0.1 s.
     expected = np.array(start)
-    for u in commands:
-        expected = integrate_body_twist(expected, u, 0.1)
+    for i, u in enumerate(commands):
+        expected = integrate_body_twist(expected, u, min(0.1, t_end - 0.1 * i))
     np.testing.assert_allclose(pose, expected, atol=1e-9)
     np.testing.assert_array_equal(base.GetOutputPort("base_velocity").Eval(ctx), commands[-1])
 
@@ -137,14 +146,19 @@ def test_ideal_base_follows_a_held_command_sequence_exactly():
 def test_ideal_base_state_outputs_and_validation():
     base = IdealBase((0.0, 0.0, 0.0), period=2e-3)
     ctx = base.CreateDefaultContext()
+    base.GetInputPort("velocity_command").FixValue(ctx, [0.0, 0.0, 0.0])
     np.testing.assert_array_equal(base.GetOutputPort("base_velocity").Eval(ctx), 0.0)
     base.GetInputPort("velocity_command").FixValue(ctx, [1.0, 0.0, 0.5])
-    # One discrete update by hand: the pose moves by one exact 2 ms arc.
+    # One discrete update by hand, 2 ms after the last: the pose moves by one exact arc
+    # and the update time is stored.
+    ctx.SetTime(2e-3)
     state = base.EvalUniquePeriodicDiscreteUpdate(ctx)
-    np.testing.assert_allclose(state.get_vector(0).CopyToVector(),
-                               integrate_body_twist((0, 0, 0), (1.0, 0.0, 0.5), 2e-3),
+    expected = integrate_body_twist((0, 0, 0), (1.0, 0.0, 0.5), 2e-3)
+    np.testing.assert_allclose(state.get_vector(0).CopyToVector(), np.r_[expected, 2e-3],
                                atol=1e-15)
-    np.testing.assert_array_equal(state.get_vector(1).CopyToVector(), [1.0, 0.0, 0.5])
+    # Between updates the output is the exact motion since the last one.
+    np.testing.assert_allclose(base.GetOutputPort("robot_pose").Eval(ctx), expected,
+                               atol=1e-15)
     for bad in (0.0, -1e-3):
         with pytest.raises(ValueError, match="period"):
             IdealBase((0.0, 0.0, 0.0), period=bad)

@@ -67,9 +67,10 @@ def test_ideal_base_structure_and_exact_integration():
     ctx = base.CreateDefaultContext()
     base.GetInputPort("velocity_command").FixValue(ctx, [1.0, 2.0, 3.0])
     np.testing.assert_array_equal(base.GetOutputPort("robot_pose").Eval(ctx), [1.0, 2.0, 0.3])
-    # The pose is state (that breaks the admittance -> base -> admittance loop).
+    # The pose is the exact motion under the command held now (feedthrough); the loop
+    # admittance -> base -> admittance is broken by the admittance's state output.
     cmd = base.GetInputPort("velocity_command").get_index()
-    assert not base.HasDirectFeedthrough(cmd, base.GetOutputPort("robot_pose").get_index())
+    assert base.HasDirectFeedthrough(cmd, base.GetOutputPort("robot_pose").get_index())
     with pytest.raises(ValueError, match="initial_pose"):
         IdealBase((0.0, 0.0))
 
