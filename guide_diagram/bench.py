@@ -1,4 +1,7 @@
-"""Real-time factors: physics alone (C++ PD, no Python per step) and walking alone.
+"""Real-time factors: the full closed loop, physics alone (C++ PD) and walking alone.
+
+``rtf_full`` is the default closed loop (``study-test-2``: walking robot, depth camera and
+slope estimator, momentum observer, admittance, tank, simulated user) run from the start.
 
 ``rtf_physics`` holds the robot standing with the plant's own PD controllers on the
 actuators (``PdControllerGains``, desired state from a ``ConstantVectorSource``): the same
@@ -62,19 +65,44 @@ def rtf_walk(duration: float = 5.0, time_step: float = 1e-3, period: float = 0.0
     return float(summary["rtf"])
 
 
-def run_bench(duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1) -> dict[str, float]:
-    """Both real-time factors measured in one run, and their ratio.
+#: The scenario ``rtf_full`` runs: every block of the default closed loop is in it.
+FULL_LOOP_SCENARIO = "study-test-2"
+
+
+def rtf_full(duration: float = 5.0) -> dict[str, float]:
+    """Real-time factor and peak memory of the default closed loop over ``duration`` s."""
+    import resource
+
+    from guide_diagram.config import load_scenario
+    from guide_diagram.diagram import run
+
+    _, summary = run(load_scenario(FULL_LOOP_SCENARIO), duration=duration)
+    if summary["fell"]:
+        raise RuntimeError(f"the robot fell during the {FULL_LOOP_SCENARIO} benchmark")
+    return {
+        "rtf_full": float(summary["rtf"]),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+
+
+def run_bench(
+    duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1, full: bool = True
+) -> dict[str, float]:
+    """The real-time factors measured in one run, and their ratios.
 
     With ``repeats`` > 1 the two measurements alternate and the best of each is kept (as
     ``timeit`` does): on a shared machine the fastest run is the one least slowed by others.
     """
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
-    physics, walk = 0.0, 0.0
+    physics, walk, loop, rss = 0.0, 0.0, 0.0, 0.0
     for _ in range(repeats):
         physics = max(physics, rtf_physics(duration, time_step))
         walk = max(walk, rtf_walk(duration, time_step))
-    return {
+        if full:
+            result = rtf_full(duration)
+            loop, rss = max(loop, result["rtf_full"]), max(rss, result["peak_rss_mb"])
+    out = {
         "rtf_physics": physics,
         "rtf_walk": walk,
         "walk_over_physics": walk / physics,
@@ -82,3 +110,7 @@ def run_bench(duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1) 
         "time_step": time_step,
         "repeats": repeats,
     }
+    if full:
+        out.update(rtf_full=loop, full_over_physics=loop / physics, peak_rss_mb=rss,
+                   full_scenario=FULL_LOOP_SCENARIO)
+    return out

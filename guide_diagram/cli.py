@@ -88,6 +88,19 @@ def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from guide_diagram.bench import run_bench
+
+    result = run_bench(duration=args.duration, repeats=args.repeats)
+    text = json.dumps(result, indent=2, sort_keys=True)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + "\n")
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="guide-dog", description="Slope-aware variable-admittance robot guide dog (Drake)."
@@ -141,6 +154,11 @@ def build_parser() -> argparse.ArgumentParser:
     passivity = analysis_sub.add_parser("passivity", help="storage/tank/port ledger of a run")
     passivity.add_argument("run_dir", help="a run directory with log.npz and summary.json")
     passivity.set_defaults(func=_cmd_analyze_passivity)
+    bench = sub.add_parser("bench", help="real-time factors (full loop, physics, walking)")
+    bench.add_argument("--duration", type=float, default=5.0, help="simulated s per measurement")
+    bench.add_argument("--repeats", type=int, default=1, help="best of N alternating runs")
+    bench.add_argument("--out", default=None, help="also write the JSON here")
+    bench.set_defaults(func=_cmd_bench)
     return parser
 
 
