@@ -44,7 +44,7 @@ from guide_diagram.base_state import BodyForceToWorld, PlanarBaseState, PlantGri
 from guide_diagram.camera import add_depth_camera_on_frame
 from guide_diagram.config import AdmittanceParams, Scenario
 from guide_diagram.grip import PlanarGrip, grip_offset_B
-from guide_diagram.ground_truth import TrueSlope
+from guide_diagram.ground_truth import true_slope_log
 from guide_diagram.handle_force import HandleForce
 from guide_diagram.human import HumanModel
 from guide_diagram.ideal_base import IdealBase
@@ -286,17 +286,16 @@ def build_guide_diagram(
         builder.Connect(body.camera.camera_pose, estimator.GetInputPort("camera_pose"))
         builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
         slope = estimator.GetOutputPort("slope")
-        truth = builder.AddNamedSystem("true_slope", TrueSlope(scenario.terrain))
-        builder.Connect(robot_pose, truth.GetInputPort("robot_pose"))
-        slope_true = truth.GetOutputPort("slope")
         extra_logs["slope_valid"] = estimator.GetOutputPort("valid")
+        # phi_true (ground truth) is computed from the logged pose after the run.
     else:
         profile = builder.AddNamedSystem(
             "slope_profile", SlopeProfile(scenario.slope_profile)
         )
         builder.Connect(reference.GetOutputPort("arc_length"),
                         profile.GetInputPort("arc_length"))
-        slope = slope_true = profile.GetOutputPort("slope")
+        slope = profile.GetOutputPort("slope")
+        extra_logs["phi_true"] = slope
     builder.Connect(slope, scheduler.GetInputPort("slope"))
 
     # Admittance loop.
@@ -328,7 +327,6 @@ def build_guide_diagram(
         "w_hat": body.wrench_estimate,
         "w_true": body.wrench_true,
         "phi_hat": slope,
-        "phi_true": slope_true,
         "c_k": tank.GetOutputPort("stiffness_scale"),
         "c_d": scheduler.GetOutputPort("damping_scale"),
         "tank": tank.GetOutputPort("energy"),
@@ -439,6 +437,8 @@ def run(
         FilePath(record).parent.mkdir(parents=True, exist_ok=True)
         FilePath(record).write_text(meshcat.StaticHtml())
     logs = _collect_logs(built, simulator.get_context())
+    if "phi_true" not in logs:
+        logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
     logs["fell"] = np.array(end_reason.get("reason") == "fell")
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
     if out_dir is not None:

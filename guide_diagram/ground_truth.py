@@ -2,34 +2,18 @@
 
 from __future__ import annotations
 
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+import numpy as np
 
 from guide_diagram import terrain
 from guide_diagram.terrain import TerrainParams
 
 
-class TrueSlope(LeafSystem):
-    """The true slope of the terrain the front camera looks at, in the heading direction.
+def true_slope_log(params: TerrainParams, p_B: np.ndarray) -> np.ndarray:
+    """``phi_true``: the true slope of the terrain the front camera looks at, per log row.
 
-    .. pydrake_system::
-
-        name: TrueSlope
-        input_ports:
-        - robot_pose
-        output_ports:
-        - slope
-
-    ``terrain.slope_ahead`` at the base pose (x, y, yaw): logged as ``phi_true``.
+    ``terrain.slope_ahead`` (the slope ``DEFAULT_LOOK_AHEAD`` m ahead of the base, in the
+    heading direction) at each logged base pose (x, y, yaw), computed after the run from
+    the logs, so no ground truth is evaluated inside the diagram.
     """
-
-    def __init__(self, params: TerrainParams) -> None:
-        super().__init__()
-        self._params = params
-        self._pose_port = self.DeclareVectorInputPort("robot_pose", 3)
-        self.DeclareVectorOutputPort(
-            "slope", 1, self._calc_slope, prerequisites_of_calc={self._pose_port.ticket()}
-        )
-
-    def _calc_slope(self, context: Context, output: BasicVector) -> None:
-        x, y, yaw = self._pose_port.Eval(context)
-        output.SetAtIndex(0, terrain.slope_ahead(self._params, x, y, yaw))
+    p_B = np.asarray(p_B, dtype=float).reshape(-1, 3)
+    return np.asarray(terrain.slope_ahead(params, p_B[:, 0], p_B[:, 1], p_B[:, 2]), dtype=float)

@@ -77,8 +77,7 @@ def test_ideal_branch_with_user_and_camera_structure(ideal_built):
     check_structure(ideal_built)
     names = {s.get_name() for s in ideal_built.diagram.GetSystems()}
     for name in ("path_reference", "admittance", "energy_tank", "slope_scheduler",
-                 "ideal_base", "grip", "human", "wrench_low_pass", "slope_estimator",
-                 "true_slope"):
+                 "ideal_base", "grip", "human", "wrench_low_pass", "slope_estimator"):
         assert name in names, name
     assert "momentum_observer" not in names and "plant" not in names
 
