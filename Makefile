@@ -33,7 +33,7 @@ system-deps:
 
 demo: $(STAMP)
 	$(BIN)/guide-dog simulate stop-force-ideal --out $(OUT)/stop-force-ideal
-	$(BIN)/guide-dog simulate slope-tank-ideal --out $(OUT)/slope-tank-ideal
+	$(BIN)/guide-dog simulate slope-tank --out $(OUT)/slope-tank
 
 test: $(STAMP)
 	$(BIN)/ruff check guide_diagram tests experiments benchmarks

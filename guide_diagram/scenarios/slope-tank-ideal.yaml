@@ -5,7 +5,7 @@
 # The base rides on the terrain so the depth camera sees the slopes (slope_source camera).
 name: slope-tank-ideal
 locomotion: ideal
-duration: 150.0
+duration: 200.0
 start_pose: [0.0, 0.0, 0.0]
 terrain: {layout: playground}
 path:

@@ -5,7 +5,7 @@
 # as a record of that energy. Compare with `guide-dog analyze passivity`.
 name: tank-off-ideal
 locomotion: ideal
-duration: 150.0
+duration: 200.0
 start_pose: [0.0, 0.0, 0.0]
 terrain: {layout: playground}
 path:
