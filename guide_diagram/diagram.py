@@ -428,9 +428,9 @@ def run(
     simulator.Initialize()
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
-    start = time.perf_counter()
+    wall_time_start = time.perf_counter()
     simulator.AdvanceTo(duration)
-    wall_time_s = time.perf_counter() - start
+    wall_time_s = time.perf_counter() - wall_time_start
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()

@@ -259,9 +259,9 @@ def simulate_walk(
     simulator = Simulator(diagram)
     add_fall_monitor(simulator, walking, terrain)
     simulator.Initialize()
-    wall_start, cpu_start = time.perf_counter(), time.process_time()
+    wall_time_start, cpu_start = time.perf_counter(), time.process_time()
     status = simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - wall_start
+    wall = time.perf_counter() - wall_time_start  # wall_time of the run
     cpu = time.process_time() - cpu_start
     fell = status.reason() == status.ReturnReason.kReachedTerminationCondition
     log = state_log.FindLog(simulator.get_context())

@@ -32,7 +32,8 @@ def test_observer_closed_forms_match_the_paper():
     # 98 % settling: 1 - e^{-K t} = 0.98 -> t = ln 50 / K = 0.7824 s (paper).
     t98 = est.observer_settling_time_s(5.0)
     assert t98 == pytest.approx(0.7824, abs=5e-5)
-    assert 1 - math.exp(-5.0 * t98) == pytest.approx(0.98, rel=1e-12)
+    settled = 1 - math.exp(-5.0 * t98)
+    assert settled == pytest.approx(0.98, rel=1e-12)
 
 
 def test_filter_and_chain_bandwidths():

@@ -106,7 +106,8 @@ def test_system_step_response_timing():
         np.testing.assert_allclose(y, np.array([1.0, -3.0]) * (1.0 - ALPHA**k), rtol=1e-12,
                                    atol=1e-15)
     # 100 samples (1 s) reach 1 - 0.99^100 = 63.4 %: a time constant of about DT / (1 - alpha).
-    assert 1.0 - ALPHA**100 == pytest.approx(1.0 - math.exp(-1.0), abs=0.003)
+    reached = 1.0 - ALPHA**100
+    assert reached == pytest.approx(1.0 - math.exp(-1.0), abs=0.003)
 
 
 def test_system_reads_the_input_at_the_update_instant():
