@@ -275,7 +275,7 @@ def run_trial(spec: TrialSpec) -> dict[str, object]:
 
     Any exception of building or running the diagram is recorded in ``error``.
     """
-    start, cpu_start = time.perf_counter(), time.process_time()
+    wall_time_start, cpu_start = time.perf_counter(), time.process_time()
     try:
         from guide_diagram.diagram import run
 
@@ -283,7 +283,7 @@ def run_trial(spec: TrialSpec) -> dict[str, object]:
         row = summary_row(spec, summary)
     except Exception as e:  # noqa: BLE001 (a trial's failure is data, not a crash)
         row = failed_row(spec, e)
-    row["trial_time_s"] = time.perf_counter() - start
+    row["trial_time_s"] = time.perf_counter() - wall_time_start
     row["trial_cpu_s"] = time.process_time() - cpu_start
     row.update(_worker_cells())
     return row
@@ -593,7 +593,7 @@ def run_study(
     from tqdm import tqdm
 
     counts = {"failed": 0, "fell": 0}
-    start = time.perf_counter()
+    wall_time_start = time.perf_counter()
     with TrialWriter(trials_path) as writer, tqdm(
         total=len(todo), unit="trial", desc="study", disable=not progress or not todo,
         dynamic_ncols=True,
@@ -616,7 +616,7 @@ def run_study(
     return StudyRunResult(
         trials_csv=trials_path, n_trials=len(specs), skipped=len(specs) - len(todo),
         ran=len(todo), failed=counts["failed"], fell=counts["fell"],
-        wall_time_s=time.perf_counter() - start,
+        wall_time_s=time.perf_counter() - wall_time_start,
     )
 
 
