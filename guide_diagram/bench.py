@@ -17,11 +17,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import numpy as np
-from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram import robot
 from guide_diagram.locomotion.controller import TrotParams
@@ -37,17 +34,7 @@ def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = N
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
     builder = DiagramBuilder()
-    plant, _, model = robot.add_plant(builder, time_step=time_step, terrain=terrain, finalize=False)
-    for name in robot.JOINT_NAMES:
-        plant.GetJointActuatorByName(name, model).set_controller_gains(
-            PdControllerGains(p=STAND_KP, d=STAND_KD)
-        )
-    plant.Finalize()
-    x_d = np.concatenate([robot.NOMINAL_JOINT_POSITIONS, np.zeros(len(robot.JOINT_NAMES))])
-    source = builder.AddSystem(ConstantVectorSource(x_d))
-    builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
-    feedforward = builder.AddSystem(ConstantVectorSource(np.zeros(len(robot.JOINT_NAMES))))
-    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(model))
+    robot.add_standing_plant(builder, STAND_KP, STAND_KD, time_step=time_step, terrain=terrain)
     simulator = Simulator(builder.Build())
     simulator.Initialize()
     start = time.perf_counter()

@@ -174,6 +174,39 @@ def add_plant(
     return plant, scene_graph, model
 
 
+def add_standing_plant(
+    builder: DiagramBuilder,
+    kp: float,
+    kd: float,
+    time_step: float = 1e-3,
+    terrain: Any = None,
+) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
+    """The plant of :func:`add_plant` held at the nominal joint angles by its own C++ PD.
+
+    Gains ``kp`` [N m/rad] and ``kd`` [N m s/rad] on every actuator (``PdControllerGains``),
+    desired state and zero feed-forward torques from constant sources: no Python per step.
+    Used for the physics-only benchmark and the standing-robot experiments.
+    """
+    from pydrake.multibody.tree import PdControllerGains
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    plant, scene_graph, model = add_plant(builder, time_step, terrain, finalize=False)
+    for name in JOINT_NAMES:
+        plant.GetJointActuatorByName(name, model).set_controller_gains(
+            PdControllerGains(p=kp, d=kd)
+        )
+    plant.Finalize()
+    n = len(JOINT_NAMES)
+    desired = builder.AddNamedSystem(
+        "standing_desired_state",
+        ConstantVectorSource(np.concatenate([NOMINAL_JOINT_POSITIONS, np.zeros(n)])),
+    )
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(model))
+    feedforward = builder.AddNamedSystem("standing_feedforward", ConstantVectorSource(np.zeros(n)))
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(model))
+    return plant, scene_graph, model
+
+
 def hide_robot_from_perception(
     plant: MultibodyPlant, scene_graph: SceneGraph, model: ModelInstanceIndex
 ) -> None:

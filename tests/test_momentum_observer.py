@@ -18,7 +18,6 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlan
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     JacobianWrtVariable,
-    PdControllerGains,
     RevoluteJoint,
     SpatialInertia,
     UnitInertia,
@@ -470,17 +469,7 @@ def _guide_dog_pull(
         builder.Connect(command.get_output_port(), walker.velocity_command)
         torques, stance = walker.joint_torques, walker.stance
     else:
-        plant, _, model = robot.add_plant(builder, finalize=False)
-        for name in robot.JOINT_NAMES:
-            plant.GetJointActuatorByName(name, model).set_controller_gains(
-                PdControllerGains(p=400.0, d=10.0)
-            )
-        plant.Finalize()
-        x_d = np.concatenate([robot.NOMINAL_JOINT_POSITIONS, np.zeros(12)])
-        source = builder.AddSystem(ConstantVectorSource(x_d))
-        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
-        zero = builder.AddSystem(ConstantVectorSource(np.zeros(12)))
-        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(model))
+        plant, _, model = robot.add_standing_plant(builder, kp=400.0, kd=10.0)
         torques = plant.get_net_actuation_output_port(model)
         stance = builder.AddSystem(ConstantVectorSource(np.ones(4))).get_output_port()
     grip = plant.GetFrameByName(robot.HANDLE_GRIP_FRAME)

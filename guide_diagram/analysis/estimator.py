@@ -83,7 +83,7 @@ from pydrake.multibody.plant import (
     ExternallyAppliedSpatialForce_,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import PdControllerGains, SpatialInertia
+from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import (
     BasicVector,
@@ -607,17 +607,7 @@ def simulate_sweep(
     params.validate()
     builder = DiagramBuilder()
     if config.mode == "stand":
-        plant, _, model = robot.add_plant(builder, finalize=False)
-        for name in robot.JOINT_NAMES:
-            plant.GetJointActuatorByName(name, model).set_controller_gains(
-                PdControllerGains(p=400.0, d=10.0)
-            )
-        plant.Finalize()
-        x_d = np.concatenate([robot.NOMINAL_JOINT_POSITIONS, np.zeros(12)])
-        desired = builder.AddNamedSystem("desired_state", ConstantVectorSource(x_d))
-        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(model))
-        zero = builder.AddNamedSystem("feedforward", ConstantVectorSource(np.zeros(12)))
-        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(model))
+        plant, _, model = robot.add_standing_plant(builder, kp=400.0, kd=10.0)
         torques = plant.get_net_actuation_output_port(model)
         stance = builder.AddNamedSystem(
             "all_stance", ConstantVectorSource(np.ones(4))
