@@ -22,9 +22,17 @@ about 0.27 ms to each pose update (17 -> 282 us, pose update + contact query); w
 estimator tick (160 x 120 depth render 0.8 ms, point cloud 0.1 ms, RANSAC fit 0.2 ms)
 takes about 1.2 ms, i.e. 12 us per 1 ms plant step at 10 Hz. The robot's own legs are
 not in the front camera's view when standing or trotting, so hiding it changes no image.
+
+*Render threads.* VTK renders headless through Mesa's llvmpipe, which by default starts
+one render thread per core. On this 2-core machine those threads made every frame cost
+the rest of the loop about 45 ms (measured on ``study-test-2`` with the walking robot:
+0.67x real time with them, 0.99x without; the render itself is under 4 ms either way).
+Importing this module therefore sets ``LP_NUM_THREADS=0`` (render in the calling thread)
+unless the environment already sets it; it must be in place before the first render.
 """
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +53,8 @@ from pydrake.multibody.tree import Frame
 from pydrake.perception import BaseField, DepthImageToPointCloud
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
+
+os.environ.setdefault("LP_NUM_THREADS", "0")  # see "Render threads" above
 
 RENDERER_NAME = "vtk"
 # Pixels added to the principal point given to RenderEngineVtk, see

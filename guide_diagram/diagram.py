@@ -118,10 +118,14 @@ class _Body:
 
 def _add_user_and_scripted_force(
     builder: DiagramBuilder, scenario: Scenario, grip_state: OutputPort
-) -> tuple[OutputPort | None, OutputPort, dict[str, OutputPort]]:
-    """The simulated user (force at the grip, F_W) and the scripted wrench (F_B)."""
+) -> tuple[OutputPort | None, OutputPort | None, dict[str, OutputPort]]:
+    """The simulated user (force at the grip, F_W) and the scripted wrench (F_B).
+
+    Either is None when the scenario has none (no user, no scripted wrench), so that a run
+    pays nothing per plant step for a force that is always zero.
+    """
     logs: dict[str, OutputPort] = {}
-    user_force = None
+    user_force = scripted = None
     if scenario.human.enabled:
         hand0 = _initial_grip_position(scenario.start_pose)
         human = builder.AddNamedSystem("human", HumanModel(scenario.human, hand0))
@@ -129,8 +133,23 @@ def _add_user_and_scripted_force(
         user_force = human.GetOutputPort("force")
         logs["p_H"] = human.GetOutputPort("human_state")
         logs["f_grip"] = user_force
-    scripted = builder.AddNamedSystem("scripted_wrench", ScriptedWrench(scenario.scripted_wrench))
-    return user_force, scripted.GetOutputPort("wrench"), logs
+    if scenario.scripted_wrench:
+        scripted = builder.AddNamedSystem(
+            "scripted_wrench", ScriptedWrench(scenario.scripted_wrench)
+        ).GetOutputPort("wrench")
+    return user_force, scripted, logs
+
+
+def _sum_of(builder: DiagramBuilder, name: str, ports: list[OutputPort]) -> OutputPort:
+    """The sum of ``ports`` (3-vectors); a zero source when there are none."""
+    if not ports:
+        return builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(3))).get_output_port()
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem(name, Adder(len(ports), 3))
+    for i, port in enumerate(ports):
+        builder.Connect(port, adder.get_input_port(i))
+    return adder.get_output_port()
 
 
 def _add_ideal_body(
@@ -148,18 +167,15 @@ def _add_ideal_body(
     user_force, scripted, logs = _add_user_and_scripted_force(
         builder, scenario, grip.GetOutputPort("grip_state")
     )
-    if user_force is None:
-        zero = builder.AddNamedSystem("no_grip_force", ConstantVectorSource(np.zeros(3)))
-        user_force = zero.get_output_port()
-    builder.Connect(user_force, grip.GetInputPort("grip_force"))
-    applied = builder.AddNamedSystem("applied_wrench", Adder(2, 3))
-    builder.Connect(scripted, applied.get_input_port(0))
-    builder.Connect(grip.GetOutputPort("wrench"), applied.get_input_port(1))
+    builder.Connect(_sum_of(builder, "grip_force", [user_force] if user_force else []),
+                    grip.GetInputPort("grip_force"))
+    applied = _sum_of(builder, "applied_wrench",
+                      [p for p in (scripted, grip.GetOutputPort("wrench")) if p is not None])
     low_pass = builder.AddNamedSystem(
         "wrench_low_pass",
         DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
     )
-    builder.Connect(applied.get_output_port(), low_pass.GetInputPort("raw"))
+    builder.Connect(applied, low_pass.GetInputPort("raw"))
     camera = scene = None
     if scenario.slope_source == "camera" or visualize:
         scene = add_kinematic_scene(builder, scenario.terrain)
@@ -170,7 +186,7 @@ def _add_ideal_body(
             scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
         )
     return _Body(robot_pose, base.GetOutputPort("base_velocity"),
-                 low_pass.GetOutputPort("filtered"), applied.get_output_port(),
+                 low_pass.GetOutputPort("filtered"), applied,
                  camera=camera, logs=logs,
                  scene_graph=scene.scene_graph if scene is not None else None)
 
@@ -193,16 +209,16 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     user_force, scripted, logs = _add_user_and_scripted_force(
         builder, scenario, grip.GetOutputPort("grip_state")
     )
-    scripted_W = builder.AddNamedSystem("scripted_force_world", BodyForceToWorld())
-    builder.Connect(scripted, scripted_W.GetInputPort("wrench"))
-    builder.Connect(robot_pose, scripted_W.GetInputPort("robot_pose"))
-    total = builder.AddNamedSystem("grip_force", Adder(2 if user_force else 1, 3))
-    builder.Connect(scripted_W.GetOutputPort("force"), total.get_input_port(0))
-    if user_force is not None:
-        builder.Connect(user_force, total.get_input_port(1))
-    builder.Connect(total.get_output_port(), grip.GetInputPort("grip_force"))
+    forces = [user_force] if user_force is not None else []
+    if scripted is not None:
+        scripted_W = builder.AddNamedSystem("scripted_force_world", BodyForceToWorld())
+        builder.Connect(scripted, scripted_W.GetInputPort("wrench"))
+        builder.Connect(robot_pose, scripted_W.GetInputPort("robot_pose"))
+        forces.append(scripted_W.GetOutputPort("force"))
+    total = _sum_of(builder, "grip_force", forces)
+    builder.Connect(total, grip.GetInputPort("grip_force"))
     handle = builder.AddNamedSystem("handle_force", HandleForce(plant, model))
-    builder.Connect(total.get_output_port(), handle.GetInputPort("force"))
+    builder.Connect(total, handle.GetInputPort("force"))
     builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
 
     observer = builder.AddNamedSystem(

@@ -29,8 +29,8 @@ class HandleForce(LeafSystem):
     - spatial_forces (list of ExternallyAppliedSpatialForce on body ``handle``)
     @endsystem
 
-    Feedthrough and stateless; connect ``spatial_forces`` to the plant's
-    ``applied_spatial_force`` input.
+    Feedthrough and stateless (the output depends on ``force`` only); connect
+    ``spatial_forces`` to the plant's ``applied_spatial_force`` input.
     """
 
     def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
@@ -46,6 +46,9 @@ class HandleForce(LeafSystem):
             "spatial_forces",
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce_[float]()]),
             self._calc_spatial_forces,
+            # Only the force: the grip point is fixed in the body frame, so the list is
+            # rebuilt when the force changes (the user's is held at 200 Hz), not every step.
+            prerequisites_of_calc={self._force_port.ticket()},
         )
 
     @property

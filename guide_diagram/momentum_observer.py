@@ -105,8 +105,8 @@ The observer reads only q, v (the plant state, which a real robot estimates), th
 joint torques and the stance flags of the gait schedule; never contact results or the
 applied handle force.
 
-Cost: about 50 µs of Python per tick with four legs (``"full"`` adds CalcMassMatrix and
-CalcBiasTerm, about 15 µs); body, frame and index look-ups are done once in the
+Cost: about 50 µs of Python per tick with four legs (``"full"`` adds one
+CalcInverseDynamics, about 10 µs); body, frame and index look-ups are done once in the
 constructor, and the plant context is the observer's own, reused every tick.
 """
 
@@ -117,7 +117,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex, MultibodyForces
 from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
@@ -443,6 +443,8 @@ class MomentumObserver(LeafSystem):
         self._contact_legs = contact_legs
         self._contact_force_min = float(contact_force_min)
         self._full_dynamics = leg_dynamics == "full"
+        self._no_forces = MultibodyForces(plant)  # zero applied forces for the RNEA
+        self._zero_vdot = np.zeros(plant.num_velocities())
         self._base = plant.GetBodyByName(base_body)
         if model_instances is None:
             model_instances = [self._base.model_instance()]
@@ -569,20 +571,24 @@ class MomentumObserver(LeafSystem):
         rows = self._v_idx[legs].ravel()  # velocity indices of the legs' joints
         tau = -plant.CalcGravityGeneralizedForces(ctx)
         if self._full_dynamics:
-            tau += plant.CalcBiasTerm(ctx)
-        b_flat = tau[rows] - np.asarray(u)[self._u_idx[legs].ravel()]
-        if self._full_dynamics and vdot is not None:
-            b_flat += plant.CalcMassMatrix(ctx)[rows] @ vdot
-        b_flat = b_flat.tolist()
+            # M v̇ + C v in one recursive Newton-Euler pass (no mass matrix, no bias term).
+            tau += plant.CalcInverseDynamics(
+                ctx, self._zero_vdot if vdot is None else vdot, self._no_forces
+            )
+        b_flat = (tau[rows] - np.asarray(u)[self._u_idx[legs].ravel()]).tolist()
         ox, oy, oz = (-self._offset * n_W).tolist()  # contact point from the foot origin, F_W
-        p_FC_row = -self._offset * n_W
         forces, points, origins, regular = [], [], [], []
         for n, i in enumerate(legs.tolist()):
             b = b_flat[3 * n : 3 * n + 3]
             foot = self._feet[i]
             X_WF = foot.CalcPoseInWorld(ctx)
             # The contact point -offset n_W from the foot origin, in the foot frame: R_WF^T r.
-            p_FC = p_FC_row @ X_WF.rotation().matrix()
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = X_WF.rotation().matrix().tolist()
+            p_FC = np.array([
+                r00 * ox + r10 * oy + r20 * oz,
+                r01 * ox + r11 * oy + r21 * oz,
+                r02 * ox + r12 * oy + r22 * oz,
+            ])
             J = plant.CalcJacobianTranslationalVelocity(
                 ctx, JacobianWrtVariable.kV, foot, p_FC, self._world, self._world
             )[:, self._v_slice[i]]

@@ -226,6 +226,7 @@ class SlopeEstimator(LeafSystem):
         self._params = (params or SlopeParams()).validate()
         if not (math.isfinite(period) and period > 0.0):
             raise ValueError(f"period must be > 0, got {period}")
+        _open3d()  # import now (about 0.7 s), not inside the first tick of a timed run
         self._point_cloud_port = self.DeclareAbstractInputPort(
             "point_cloud", AbstractValue.Make(PointCloud())
         )
