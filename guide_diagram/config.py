@@ -270,6 +270,14 @@ class HumanParams:
     ``preferred_speed * tanh(|pull| / pull_reference)``, with the first-order response
     ``walk_time_constant``; a gait-frequency oscillation of ``oscillation_amplitude`` rides
     on the handle force while walking.
+
+    ``stop_time_constant`` (0.1 s) is how firmly a user who stops, braced on both feet, holds
+    their ground: a handle force f drags them at about f tau / m, 0.13 m/s under the ~100 N
+    that stops the robot on a slope with doubled damping. With 0.2 s (first tried) 90 N
+    dragged a 75 kg user along at 0.24 m/s, walking pace rather than standing, and the
+    robot took up to 2.35 s to stop; with 0.05 s the hand force rose to 130 N and the
+    robot, still pushed by the lagging low-passed estimate (eq. of Sec. V, 1 s time
+    constant), rolled back at 0.11 m/s after stopping; 0.1 s rolls back at 0.08 m/s.
     """
 
     enabled: bool = True
@@ -281,7 +289,7 @@ class HumanParams:
     reaction_delay: float = 0.3
     pull_reference: float = 35.0
     walk_time_constant: float = 1.2
-    stop_time_constant: float = 0.2
+    stop_time_constant: float = 0.1
     hold_time_constant: float = 2.0
     gait_frequency: float = 1.8
     oscillation_amplitude: float = 3.0

@@ -105,7 +105,8 @@ The observer reads only q, v (the plant state, which a real robot estimates), th
 joint torques and the stance flags of the gait schedule; never contact results or the
 applied handle force.
 
-Cost: about 50 µs of Python per tick with four legs (``"full"`` adds one
+Cost: about 140 µs per tick with four legs (measured in the closed loop of ``study-test-2``;
+most of it is some 25 small pydrake calls and their Python glue; ``"full"`` adds one
 CalcInverseDynamics, about 10 µs); body, frame and index look-ups are done once in the
 constructor, and the plant context is the observer's own, reused every tick.
 """
