@@ -162,12 +162,12 @@ def test_load_run_errors_name_the_file(tmp_path):
 
 @pytest.fixture(scope="module")
 def ideal_runs(tmp_path_factory):
-    """slope-tank-ideal and tank-off-ideal for 11 s: the pull-back from 5.5 s and the
+    """slope-tank-ideal and tank-off-ideal for 14 s: the pull-back from 7 s to 10 s and the
     stiffness rises at the foot of the uphill (about 5.3 s and 10.3 s)."""
     out = {}
     for name in ("slope-tank-ideal", "tank-off-ideal"):
         run_dir = tmp_path_factory.mktemp(name)
-        run(load_scenario(name), duration=11.0, out_dir=run_dir)
+        run(load_scenario(name), duration=14.0, out_dir=run_dir)
         out[name] = run_dir
     return out
 

@@ -20,5 +20,5 @@ slope_source: camera
 human:
   enabled: true
   events:
-  - {kind: pull_back, start: 5.5, duration: 3.0, factor: 0.5}
+  - {kind: pull_back, start: 7.0, duration: 3.0, factor: 0.5}
 tank: {enabled: false}
