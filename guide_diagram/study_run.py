@@ -437,7 +437,16 @@ def _run_local(
                     pool, pool_trials = new_pool(workers), 0
                     pools.append(pool)
                 spec = pending.popleft()
-                running[pool.submit(trial_fn, spec)] = (spec, pool)
+                try:
+                    running[pool.submit(trial_fn, spec)] = (spec, pool)
+                except BrokenProcessPool:
+                    # A worker died after the last wait() returned: this spec never ran.
+                    # The broken pool's running trials come back from wait() with the
+                    # error (and become suspects); new trials go to a fresh pool.
+                    pending.appendleft(spec)
+                    pool, pool_trials = new_pool(workers), 0
+                    pools.append(pool)
+                    continue
                 pool_trials += 1
                 in_flight += 1
             if suspects and not any(owner is quarantine for _, owner in running.values()):

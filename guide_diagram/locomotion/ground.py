@@ -53,16 +53,25 @@ def fit_ground_plane(points: np.ndarray) -> GroundPlane:
     P = np.asarray(points, float)
     if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 3:
         raise ValueError(f"points must be n x 3 with n >= 3, got {P.shape}")
-    n = P.shape[0]
-    ones = np.full(n, 1.0 / n)
-    x0, y0, z0 = (ones @ P).tolist()  # centroid (a matrix product: faster than 3 sums)
-    dx, dy, z = P[:, 0] - x0, P[:, 1] - y0, P[:, 2]
+    # Scalar sums over the few footholds (run every controller tick: numpy's per-call cost
+    # dominates on four points).
+    rows = P.tolist()
+    n = len(rows)
+    x0 = sum(r[0] for r in rows) / n
+    y0 = sum(r[1] for r in rows) / n
+    z0 = sum(r[2] for r in rows) / n
     # Centred normal equations: a is the mean height, (b, c) solve a 2 x 2 system.
-    sxx, syy, sxy = float(dx @ dx), float(dy @ dy), float(dx @ dy)
+    sxx = syy = sxy = sxz = syz = 0.0
+    for x, y, z in rows:
+        dx, dy = x - x0, y - y0
+        sxx += dx * dx
+        syy += dy * dy
+        sxy += dx * dy
+        sxz += dx * z
+        syz += dy * z
     det = sxx * syy - sxy * sxy
     if det < 1e-10:
         raise ValueError("points must not be collinear")
-    sxz, syz = float(dx @ z), float(dy @ z)
     b = (syy * sxz - sxy * syz) / det
     c = (sxx * syz - sxy * sxz) / det
     return GroundPlane(z0, b, c, x0, y0)
