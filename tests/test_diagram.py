@@ -237,3 +237,14 @@ def test_ideal_run_with_user_and_camera_is_deterministic():
     for key in a:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert np.ptp(a["p_H"][:, 0]) > 0.1  # the user moved: not trivially equal
+
+
+def test_walking_run_with_user_camera_and_observer_is_deterministic():
+    """The default closed loop (walking robot, observer, camera, user): two runs of the same
+    scenario give the same logs value for value."""
+    a, _ = run(load_scenario("study-test-2"), duration=1.2)
+    b, _ = run(load_scenario("study-test-2"), duration=1.2)
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert np.ptp(a["w_raw"][:, 0]) > 0.0 and np.ptp(a["p_B"][:, 0]) > 0.01  # it moved
