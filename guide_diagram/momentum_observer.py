@@ -123,6 +123,7 @@ from pydrake.systems.framework import Context, DiscreteValues, EventStatus, Leaf
 from pydrake.systems.primitives import LinearSystem
 
 from guide_diagram.config import ObserverParams
+from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.robot import FOOT_RADIUS
 
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
@@ -269,34 +270,20 @@ def planar_wrench_in_heading_frame(
 
 def ground_normal_from_footholds(footholds: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
     """Upward unit normal of the least-squares plane z = a + b x + c y through the footholds
-    (n×3, F_W): :math:`n \\propto (-b, -c, 1)`.
+    (n×3, F_W): :math:`n \\propto (-b, -c, 1)`, the plane of
+    :func:`guide_diagram.locomotion.ground.fit_ground_plane` (the trot controller's).
 
     The footholds are the foot-frame origins (sphere centres) of the last stance of each
     foot, so the plane is parallel to the ground the robot stands on. Fewer than three or
-    collinear footholds give z_W. Scalar arithmetic (a few µs for four points).
+    collinear footholds give z_W.
     """
-    P = footholds.tolist() if isinstance(footholds, np.ndarray) else list(footholds)
-    n = len(P)
-    if n < 3:
+    P = np.asarray(footholds, dtype=float)
+    if P.ndim != 2 or P.shape[0] < 3:
         return _Z_W.copy()
-    x0 = sum(p[0] for p in P) / n
-    y0 = sum(p[1] for p in P) / n
-    z0 = sum(p[2] for p in P) / n
-    sxx = syy = sxy = sxz = syz = 0.0
-    for x, y, z in P:
-        dx, dy, dz = x - x0, y - y0, z - z0
-        sxx += dx * dx
-        syy += dy * dy
-        sxy += dx * dy
-        sxz += dx * dz
-        syz += dy * dz
-    det = sxx * syy - sxy * sxy
-    if det < 1e-10:
+    try:
+        return fit_ground_plane(P).normal
+    except ValueError:  # collinear
         return _Z_W.copy()
-    b = (syy * sxz - sxy * syz) / det
-    c = (sxx * syz - sxy * sxz) / det
-    k = 1.0 / math.sqrt(1.0 + b * b + c * c)
-    return np.array([-b * k, -c * k, k])
 
 
 def yaw_of_rotation(R_WB: np.ndarray) -> float:
