@@ -167,7 +167,7 @@ def _add_ideal_body(
     user_force, scripted, logs = _add_user_and_scripted_force(
         builder, scenario, grip.GetOutputPort("grip_state")
     )
-    builder.Connect(_sum_of(builder, "grip_force", [user_force] if user_force else []),
+    builder.Connect(_sum_of(builder, "grip_force", [user_force] if user_force is not None else []),
                     grip.GetInputPort("grip_force"))
     applied = _sum_of(builder, "applied_wrench",
                       [p for p in (scripted, grip.GetOutputPort("wrench")) if p is not None])
