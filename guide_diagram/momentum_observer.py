@@ -569,9 +569,11 @@ class MomentumObserver(LeafSystem):
         for n, i in enumerate(legs.tolist()):
             b = b_flat[3 * n : 3 * n + 3]
             foot = self._feet[i]
-            X_WF = foot.CalcPoseInWorld(ctx)
+            # X_WF as [R_WF | p_WF] in one call (a third of the cost of rotation + translation).
+            (r00, r01, r02, cx), (r10, r11, r12, cy), (r20, r21, r22, cz) = (
+                foot.CalcPoseInWorld(ctx).GetAsMatrix34().tolist()
+            )
             # The contact point -offset n_W from the foot origin, in the foot frame: R_WF^T r.
-            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = X_WF.rotation().matrix().tolist()
             p_FC = np.array([
                 r00 * ox + r10 * oy + r20 * oz,
                 r01 * ox + r11 * oy + r21 * oz,
@@ -584,7 +586,6 @@ class MomentumObserver(LeafSystem):
             regular.append(f is not None)
             if f is None:  # near-singular leg: damped least squares
                 f = foot_force_from_torques(J, -np.asarray(b), np.zeros(3)).tolist()
-            cx, cy, cz = X_WF.translation().tolist()
             forces.append(f)
             points.append([cx + ox, cy + oy, cz + oz])
             origins.append([cx, cy, cz])

@@ -110,10 +110,10 @@ class RobotKinematics:
         p_WF = np.empty((4, 3))
         J_all = np.empty((12, v.size))
         for i, frame in enumerate(self._feet):
-            X_WF = frame.CalcPoseInWorld(ctx)
-            p_WF[i] = X_WF.translation()
+            X_WF = frame.CalcPoseInWorld(ctx).GetAsMatrix34()  # [R_WF | p_WF], one call
+            p_WF[i] = X_WF[:, 3]
             # the shank-fixed point at the bottom of the sphere: R_FW (0, 0, -r)
-            p_FC_F = -FOOT_RADIUS * X_WF.rotation().matrix()[2]
+            p_FC_F = -FOOT_RADIUS * X_WF[2, :3]
             J_all[3 * i : 3 * i + 3] = plant.CalcJacobianTranslationalVelocity(
                 ctx, JacobianWrtVariable.kV, frame, p_FC_F, world, world
             )
