@@ -11,7 +11,7 @@ import json
 import os
 import sys
 
-from guide_diagram.bench import rtf_walk, run_bench
+from guide_diagram.sim.bench import rtf_walk, run_bench
 
 
 def main() -> None:

@@ -14,9 +14,9 @@ left, on flat ground).
 import argparse
 import json
 
-from guide_diagram.locomotion.controller import TrotParams
-from guide_diagram.terrain import TerrainParams
-from guide_diagram.walking import simulate_walk
+from guide_diagram.robot.locomotion.trot_controller import TrotParams
+from guide_diagram.world.terrain import TerrainParams
+from guide_diagram.robot.walking import simulate_walk
 
 SPEED = 0.5
 SCENARIOS = {

@@ -1,9 +1,9 @@
-"""Write guide_diagram/scenarios/study-test-1..9.yaml from guide_diagram.study_scenarios."""
+"""Write guide_diagram/scenarios/study-test-1..9.yaml from guide_diagram.study.scenarios."""
 
 from pathlib import Path
 
-from guide_diagram.config import SCENARIO_DIR
-from guide_diagram.study_scenarios import scenario_yaml
+from guide_diagram.sim.scenario import SCENARIO_DIR
+from guide_diagram.study.scenarios import scenario_yaml
 
 
 def main() -> None:

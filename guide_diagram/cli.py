@@ -9,8 +9,8 @@ from pathlib import Path
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from guide_diagram.config import load_scenario
-    from guide_diagram.diagram import run
+    from guide_diagram.sim.scenario import load_scenario
+    from guide_diagram.sim.diagram import run
 
     overrides = []
     if args.seed is not None:
@@ -37,7 +37,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
-    from guide_diagram.study import write_analysis
+    from guide_diagram.study.stats import write_analysis
 
     result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
@@ -48,7 +48,7 @@ def _cmd_study_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_study_run(args: argparse.Namespace) -> int:
-    from guide_diagram.study_run import run_study
+    from guide_diagram.study.run import run_study
 
     result = run_study(
         args.out, design=args.design, participants=args.participants, seed=args.seed,
@@ -89,7 +89,7 @@ def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from guide_diagram.bench import run_bench
+    from guide_diagram.sim.bench import run_bench
 
     result = run_bench(duration=args.duration, repeats=args.repeats)
     text = json.dumps(result, indent=2, sort_keys=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from guide_diagram.config import AdmittanceParams, TankParams
+from guide_diagram.sim.scenario import AdmittanceParams, TankParams
 
 MASS = 52.1
 INERTIA_ZZ = 6.26

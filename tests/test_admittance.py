@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.admittance: eq. (1), (4), (7) against closed forms and by hand."""
+"""Tests of guide_diagram.control.admittance: eq. (1), (4), (7) against closed forms and by hand."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.admittance import (
+from guide_diagram.control.admittance import (
     VariableAdmittance,
     admittance_step,
     pose_difference,
@@ -18,7 +18,7 @@ from guide_diagram.admittance import (
     storage,
     velocity_command,
 )
-from guide_diagram.config import AdmittanceParams
+from guide_diagram.sim.scenario import AdmittanceParams
 
 DT = 0.01
 INPUTS = {

@@ -10,9 +10,9 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from guide_diagram.camera import CameraParams, add_depth_camera, look_rotation
-from guide_diagram.slope import SlopeEstimator, estimate_slope
-from guide_diagram.terrain import TerrainParams, add_terrain, height_at, slope_ahead
+from guide_diagram.robot.camera import CameraParams, add_depth_camera, look_rotation
+from guide_diagram.estimation.slope_estimator import SlopeEstimator, estimate_slope
+from guide_diagram.world.terrain import TerrainParams, add_terrain, height_at, slope_ahead
 
 A = math.radians(8.5)
 PITCH = math.radians(30.0)
@@ -177,9 +177,9 @@ STANDING_POSES = [
 
 def test_standing_robot_reads_true_slope():
     """The guide dog's own front camera, the robot posed standing parallel to the ground."""
-    from guide_diagram import robot
-    from guide_diagram.slope import add_slope_estimator
-    from guide_diagram.terrain import normal_at
+    from guide_diagram.robot import model as robot
+    from guide_diagram.estimation.slope_estimator import add_slope_estimator
+    from guide_diagram.world.terrain import normal_at
 
     builder = DiagramBuilder()
     plant, scene_graph, model = robot.add_plant(builder, 1e-3, PLAYGROUND)
@@ -228,12 +228,12 @@ def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
     transitions (issue 4); the base pose fed to the estimator is the plant's (ideal
     state estimate).
     """
-    walking = pytest.importorskip("guide_diagram.walking")
+    walking = pytest.importorskip("guide_diagram.robot.walking")
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-    from guide_diagram import robot
-    from guide_diagram.camera import add_depth_camera_on_frame
-    from guide_diagram.slope import slope_error_summary
+    from guide_diagram.robot import model as robot
+    from guide_diagram.robot.camera import add_depth_camera_on_frame
+    from guide_diagram.estimation.slope_estimator import slope_error_summary
 
     builder = DiagramBuilder()
     w = walking.add_walking_robot(builder, PLAYGROUND, None, 1e-3, (start_x, 0.0, 0.0))

@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.config: the paper's defaults, derived gains, validation, YAML loading."""
+"""Tests of guide_diagram.sim.scenario: the paper's defaults, derived gains, validation, YAML loading."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from guide_diagram.config import (
+from guide_diagram.sim.scenario import (
     AdmittanceParams,
     Arc,
     Line,

@@ -15,9 +15,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, InputPortIndex
 
-import guide_diagram.diagram as diagram_module
-from guide_diagram.config import Scenario, TankParams, load_scenario
-from guide_diagram.diagram import LOG_PERIOD, build_guide_diagram, run
+import guide_diagram.sim.diagram as diagram_module
+from guide_diagram.sim.scenario import Scenario, TankParams, load_scenario
+from guide_diagram.sim.diagram import LOG_PERIOD, build_guide_diagram, run
 
 #: DESIGN.md's log.npz keys: N x 3 and N.
 KEYS_N3 = ("p_B", "p_R", "p_C", "v_B", "u", "w_hat", "w_true")

@@ -1,5 +1,5 @@
-"""Grip kinematics and wrench (guide_diagram.grip), the plant's planar base state and grip
-(guide_diagram.base_state), against hand computations.
+"""Grip kinematics and wrench (guide_diagram.robot.grip), the plant's planar base state and grip
+(guide_diagram.robot.base_state), against hand computations.
 
 Conventions: R(psi) the planar rotation by the yaw, r_BG the grip offset in F_B; a force f_W
 at the grip is the wrench (R^T f_W, (R r_BG) x f_W) at the base, in F_B.
@@ -15,10 +15,10 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import MultibodyPlant
 
-from guide_diagram import robot
-from guide_diagram.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
-from guide_diagram.grip import PlanarGrip, grip_offset_B, wrench_at_base
-from guide_diagram.ideal_base import integrate_body_twist
+from guide_diagram.robot import model as robot
+from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
+from guide_diagram.robot.grip import PlanarGrip, grip_offset_B, wrench_at_base
+from guide_diagram.robot.ideal_base import integrate_body_twist
 
 YAWS = np.linspace(-math.pi, math.pi, 13)
 FORCES = [np.array([10.0, 0.0, 0.0]), np.array([-3.0, 7.0, 0.0]), np.array([0.0, -5.0, 2.0])]

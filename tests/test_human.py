@@ -1,4 +1,4 @@
-"""The simulated user (guide_diagram.human): force law, walking law, scripted modes, delay.
+"""The simulated user (guide_diagram.world.human): force law, walking law, scripted modes, delay.
 
 Closed forms used below (semi-implicit Euler at ``period`` dt, module docstring):
 
@@ -19,9 +19,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.config import HumanEvent, HumanParams, load_scenario
-from guide_diagram.diagram import run
-from guide_diagram.human import (
+from guide_diagram.sim.scenario import HumanEvent, HumanParams, load_scenario
+from guide_diagram.sim.diagram import run
+from guide_diagram.world.human import (
     PARTICIPANT_RANGES,
     HumanModel,
     arm_force,
@@ -30,7 +30,7 @@ from guide_diagram.human import (
     sample_participant,
     walking_mode,
 )
-from guide_diagram.metrics import along_path_velocity
+from guide_diagram.evaluation.metrics import along_path_velocity
 
 DT = 0.005  # HumanParams.period default
 #: A walker so heavy that the arm force does not move it (isolates the walking law).
@@ -517,7 +517,7 @@ def test_closed_loop_robot_stops_with_the_user_and_resumes(user_stop_run):
 def test_closed_loop_grip_force_is_the_ideal_bases_applied_wrench(user_stop_run):
     """In locomotion: ideal the applied wrench w_true is the user's grip force at the base."""
     logs, _ = user_stop_run
-    from guide_diagram.grip import grip_offset_B, wrench_at_base
+    from guide_diagram.robot.grip import grip_offset_B, wrench_at_base
 
     r = grip_offset_B()
     for i in range(0, len(logs["t"]), 97):

@@ -17,10 +17,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem
 
-from guide_diagram import robot, terrain
-from guide_diagram.ideal_base import IdealBase, integrate_body_twist
-from guide_diagram.ideal_scene import TerrainFollowingPositions, terrain_following_pose
-from guide_diagram.terrain import TerrainParams
+from guide_diagram.robot import model as robot
+from guide_diagram.world import terrain
+from guide_diagram.robot.ideal_base import IdealBase, integrate_body_twist
+from guide_diagram.robot.ideal_scene import TerrainFollowingPositions, terrain_following_pose
+from guide_diagram.world.terrain import TerrainParams
 
 TWISTS = [(0.5, 0.0, 0.3), (0.5, 0.2, -0.8), (-0.3, 0.1, 2.0), (0.0, 0.4, 1.0)]
 POSES = [(0.0, 0.0, 0.0), (1.0, -2.0, 0.7), (-3.0, 4.0, -2.9)]

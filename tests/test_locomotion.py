@@ -7,31 +7,31 @@ import pytest
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
-from guide_diagram import robot
-from guide_diagram.locomotion.controller import (
+from guide_diagram.robot import model as robot
+from guide_diagram.robot.locomotion.trot_controller import (
     GRAVITY,
     BodyModel,
     TrotMemory,
     TrotParams,
     trot_step,
 )
-from guide_diagram.locomotion.force_distribution import (
+from guide_diagram.robot.locomotion.force_distribution import (
     distribute_wrench,
     pyramid_edges,
     tangent_basis,
     wrench_matrix,
 )
-from guide_diagram.locomotion.gait import (
+from guide_diagram.robot.locomotion.gait import (
     GaitParams,
     TrotGaitScheduler,
     gait_phase,
     leg_phases,
     sample_time,
 )
-from guide_diagram.locomotion.ground import fit_ground_plane
-from guide_diagram.locomotion.kinematics import RobotKinematics, rotation_from_quaternion
-from guide_diagram.locomotion.locomotion_controller import LocomotionController
-from guide_diagram.locomotion.swing import raibert_foothold, swing_trajectory
+from guide_diagram.robot.locomotion.ground import fit_ground_plane
+from guide_diagram.robot.locomotion.kinematics import RobotKinematics, rotation_from_quaternion
+from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
+from guide_diagram.robot.locomotion.swing import raibert_foothold, swing_trajectory
 
 # ----------------------------------------------------------------------------- gait
 
@@ -356,7 +356,7 @@ def test_locomotion_controller_ports():
 def test_rotation_zyx_matches_drake():
     from pydrake.math import RollPitchYaw
 
-    from guide_diagram.locomotion.controller import _rot_zyx
+    from guide_diagram.robot.locomotion.trot_controller import _rot_zyx
 
     for yaw, pitch, roll in [(0.3, -0.2, 0.1), (-2.0, 0.5, -0.4)]:
         np.testing.assert_allclose(

@@ -13,7 +13,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from scipy.optimize import brentq
 from scipy.signal import freqz
 
-from guide_diagram.observer import DiscreteLowPass, low_pass_bandwidth_hz, low_pass_step
+from guide_diagram.estimation.low_pass import DiscreteLowPass, low_pass_bandwidth_hz, low_pass_step
 
 ALPHA = 0.99
 DT = 0.01

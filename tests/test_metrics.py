@@ -1,4 +1,4 @@
-"""Scenario metrics (guide_diagram.metrics) on synthetic logs built by hand."""
+"""Scenario metrics (guide_diagram.evaluation.metrics) on synthetic logs built by hand."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from guide_diagram.config import (
+from guide_diagram.sim.scenario import (
     AdmittanceParams,
     HumanEvent,
     HumanParams,
@@ -17,8 +17,8 @@ from guide_diagram.config import (
     Scenario,
     ScriptedWrenchConfig,
 )
-from guide_diagram.diagram import COMPLETION_TOLERANCE
-from guide_diagram.metrics import (
+from guide_diagram.sim.diagram import COMPLETION_TOLERANCE
+from guide_diagram.evaluation.metrics import (
     along_path_offset,
     along_path_velocity,
     generic_metrics,

@@ -26,8 +26,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-from guide_diagram.config import ObserverParams
-from guide_diagram.momentum_observer import (
+from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.momentum_observer import (
     LEGS,
     MomentumObserver,
     _solve_transposed_3x3,
@@ -454,14 +454,14 @@ def _guide_dog_pull(
     """The guide dog with a constant force at the handle grip; returns the logs (100 Hz).
 
     Standing: joint PD inside the plant (SAP), the observer reads the plant's net actuation.
-    Walking: the trot controller at 0.5 m/s (``guide_diagram.walking``).
+    Walking: the trot controller at 0.5 m/s (``guide_diagram.robot.walking``).
     """
-    from guide_diagram import robot
-    from guide_diagram.observer import DiscreteLowPass
+    from guide_diagram.robot import model as robot
+    from guide_diagram.estimation.low_pass import DiscreteLowPass
 
     builder = DiagramBuilder()
     if walking:
-        from guide_diagram.walking import add_walking_robot
+        from guide_diagram.robot.walking import add_walking_robot
 
         walker = add_walking_robot(builder, terrain, start_pose=start_pose)
         plant, model = walker.plant, walker.model
@@ -545,7 +545,7 @@ def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, where):
     if where == "standing":
         out = _guide_dog_pull(force_W, 10.0, low_pass=True)
     else:
-        from guide_diagram.terrain import TerrainParams
+        from guide_diagram.world.terrain import TerrainParams
 
         terrain = TerrainParams() if where == "slope" else None
         start = (6.0, 0.0, 0.0) if where == "slope" else (0.0, 0.0, 0.0)
@@ -564,7 +564,7 @@ def test_filtered_estimate_of_handle_pull_in_steady_state(force_W, where):
 def test_leg_at_joint_stop_is_left_out():
     """A leg with a joint at its position limit (knee straight at -0.05 rad) is not counted:
     the stop's torque is not in the commanded torques."""
-    from guide_diagram import robot
+    from guide_diagram.robot import model as robot
 
     plant = MultibodyPlant(DT)
     robot.add_guide_dog(plant)

@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.path: structure first, then the maths of Sec. IV-C over grids."""
+"""Tests of guide_diagram.control.path: structure first, then the maths of Sec. IV-C over grids."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.path import Arc, Line, Path, PathReference, wrap_angle
+from guide_diagram.control.path import Arc, Line, Path, PathReference, wrap_angle
 
 SPEED = 0.5
 

@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram import robot
+from guide_diagram.robot import model as robot
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,8 @@ import pytest
 import scikit_posthocs
 from scipy import stats
 
-from guide_diagram import study, study_report
+from guide_diagram.study import stats as study
+from guide_diagram.study import report as study_report
 
 REPO = Path(__file__).resolve().parents[1]
 N_PAPER = 15

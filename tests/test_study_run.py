@@ -10,7 +10,9 @@ import os
 import numpy as np
 import pytest
 
-from guide_diagram import cli, study, study_run
+from guide_diagram import cli
+from guide_diagram.study import stats as study
+from guide_diagram.study import run as study_run
 
 # pydrake is imported inside the tests only: the spawned workers import this module to
 # find fake_trial and faulty_trial, and should start quickly.
@@ -56,7 +58,7 @@ def _by_key(rows) -> dict[tuple[str, int], dict[str, str]]:
 
 
 def test_participants_are_deterministic_per_seed_and_inside_their_ranges():
-    from guide_diagram.human import PARTICIPANT_RANGES
+    from guide_diagram.world.human import PARTICIPANT_RANGES
 
     a = study_run.participant_parameters(0, 1)
     assert a == study_run.participant_parameters(0, 1)
@@ -81,7 +83,7 @@ def test_trial_specs_run_participant_by_participant_with_one_parameter_set_each(
 
 
 def test_design_scenarios_of_the_full_factorial():
-    from guide_diagram.study_scenarios import study_path, study_scenario
+    from guide_diagram.study.scenarios import study_path, study_scenario
 
     l9 = {(t.path, t.stiffness, t.damping): t.test for t in study.l9_design()}
     full = study_run.design_tests("full")
@@ -103,7 +105,7 @@ def test_design_scenarios_of_the_full_factorial():
 
 
 def test_trial_scenario_carries_the_participant_and_the_trial_seed():
-    from guide_diagram.study_scenarios import study_scenario
+    from guide_diagram.study.scenarios import study_scenario
 
     spec = study_run.trial_specs("full", 1, seed=3, locomotion="trot", duration=5.0)[13]
     sc = study_run.trial_scenario(spec)

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from guide_diagram import terrain
-from guide_diagram.config import SCENARIO_DIR, Arc, Line, Scenario, load_scenario
-from guide_diagram.study import l9_design
-from guide_diagram.study_scenarios import (
+from guide_diagram.world import terrain
+from guide_diagram.sim.scenario import SCENARIO_DIR, Arc, Line, Scenario, load_scenario
+from guide_diagram.study.stats import l9_design
+from guide_diagram.study.scenarios import (
     POLICY_OF_LEVEL,
     STOP_DURATION,
     STOP_TIME,

@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.tank: the three cases of eq. (5)-(6) by hand, bounds, the system."""
+"""Tests of guide_diagram.control.tank: the three cases of eq. (5)-(6) by hand, bounds, the system."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.config import AdmittanceParams, TankParams
-from guide_diagram.tank import EnergyTank, tank_step
+from guide_diagram.sim.scenario import AdmittanceParams, TankParams
+from guide_diagram.control.tank import EnergyTank, tank_step
 
 K_N = 40.0
 DT = 0.01

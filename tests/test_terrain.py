@@ -8,7 +8,7 @@ from pydrake.geometry import Role
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from guide_diagram.terrain import (
+from guide_diagram.world.terrain import (
     TerrainParams,
     add_terrain,
     height_at,
@@ -210,7 +210,7 @@ def test_loads_from_yaml():
 
 
 def test_slope_sections():
-    from guide_diagram.terrain import slope_sections
+    from guide_diagram.world.terrain import slope_sections
 
     sections = slope_sections(P)
     assert sections["ramp_up"] == pytest.approx((3.0, 28.0))

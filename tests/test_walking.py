@@ -11,9 +11,10 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
-from guide_diagram import bench, robot
-from guide_diagram.handle_force import HandleForce
-from guide_diagram.walking import SETTLE_TIME, has_fallen, planar_logs, simulate_walk, walk_summary
+from guide_diagram.sim import bench
+from guide_diagram.robot import model as robot
+from guide_diagram.robot.handle_force import HandleForce
+from guide_diagram.robot.walking import SETTLE_TIME, has_fallen, planar_logs, simulate_walk, walk_summary
 
 TARGET_SPEED = 0.5
 
@@ -116,7 +117,7 @@ LONG = 60.0
 
 
 def _playground():
-    from guide_diagram.terrain import TerrainParams
+    from guide_diagram.world.terrain import TerrainParams
 
     return TerrainParams(layout="playground")
 
@@ -160,7 +161,7 @@ def test_handle_pull_does_not_topple(force):
 
 
 def test_start_pose_on_the_plateau_is_standing_on_it():
-    from guide_diagram import terrain
+    from guide_diagram.world import terrain
 
     params = _playground()
     x0 = 29.0

@@ -46,7 +46,7 @@ state output adds one sample of delay to the paper's form (phase only).
 on the grid of the fit window so they are orthogonal over it) at the handle grip of the
 full plant: ``stand`` is the robot on flat ground held by the joint PD of the SAP plant
 (every foot in stance), ``trot`` the walking controller with a zero velocity command, which
-trots in place (the gait never stops, see ``guide_diagram.locomotion.controller``). The
+trots in place (the gait never stops, see ``guide_diagram.robot.locomotion.trot_controller``). The
 momentum observer (default full leg dynamics, all legs) and the low-pass run as in the
 closed loop; :func:`sweep_response` fits sines (plus offset and trend) to the filtered
 estimate and to the true force in the heading frame over whole periods and returns the
@@ -112,7 +112,7 @@ from guide_diagram.analysis.sweep import (
     simulate_sweep,
     sweep_response,
 )
-from guide_diagram.config import ObserverParams
+from guide_diagram.sim.scenario import ObserverParams
 
 # ---------------------------------------------------------------------------------------
 # The report: estimator.json and bode.png.

@@ -29,8 +29,8 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import ConstantVectorSource, LinearSystem
 
 from guide_diagram.analysis.chain import minus_3db_frequency
-from guide_diagram.config import ObserverParams
-from guide_diagram.observer import DiscreteLowPass
+from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.low_pass import DiscreteLowPass
 
 # ---------------------------------------------------------------------------------------
 # Linearisation of Drake systems by central differences of their discrete update.
@@ -201,8 +201,8 @@ def free_body_observer_diagram(
     The returned context has the force fixed at zero and has been simulated for 5 ticks, so
     the observer is past its first (initialising) tick.
     """
-    from guide_diagram.momentum_observer import MomentumObserver
-    from guide_diagram.robot import mass_and_inertia_zz
+    from guide_diagram.estimation.momentum_observer import MomentumObserver
+    from guide_diagram.robot.model import mass_and_inertia_zz
 
     params = ObserverParams() if params is None else params
     params.validate()

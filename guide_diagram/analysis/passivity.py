@@ -121,8 +121,8 @@ from pathlib import Path
 
 import numpy as np
 
-from guide_diagram.config import AdmittanceParams
-from guide_diagram.path import wrap_angle
+from guide_diagram.sim.scenario import AdmittanceParams
+from guide_diagram.control.path import wrap_angle
 
 #: Keys log.npz must hold for the analysis.
 REQUIRED_LOG_KEYS = (

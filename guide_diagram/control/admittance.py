@@ -1,0 +1,273 @@
+"""Slope-aware variable admittance, eq. (1), and the velocity command of eq. (4).
+
+.. math::
+
+    M(\\ddot p_C - \\ddot p_R) + D(\\phi)(\\dot p_C - \\dot p_R) + K(\\phi)(p_C - p_R) = \\hat w,
+    \\qquad u = \\dot p_C + K_P (p_C - p_B),
+
+with M = diag(m, m, I_zz), K = diag(c_k k_N, c_k k_N, k_psi), D = diag(c_d d_N, c_d d_N, d_psi),
+p = (x, y, yaw) in F_W. The wrench input is expressed in F_B and rotated into F_W by the base
+yaw; the command u is rotated back into F_B before it leaves (Sec. IV-A).
+
+Discretisation. Over one period the reference (p_R, dp_R, ddp_R), the wrench and the scales
+are held (zero-order hold), so each axis is the linear system
+m x'' + d x' + k x = w + m ddp_R + d dp_R + k p_R with a constant right-hand side, which is
+integrated exactly (matrix exponential). Held inputs make the stopped equilibrium of the
+paper's stopping test exact: at rest p_C - p_R = (w + D dp_R) / K. Yaw differences are
+wrapped to (-pi, pi]; p_C's yaw itself is kept continuous.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from scipy.linalg import expm
+
+from guide_diagram.sim.scenario import AdmittanceParams
+from guide_diagram.control.path import wrap_angle
+
+
+def _expm(A: np.ndarray) -> np.ndarray:
+    """Matrix exponential; a Taylor series for the small matrices of one 10 ms step.
+
+    For ||A||_1 <= 0.5 the terms beyond order 16 are below 1e-18 relative, so the series
+    is exact to machine precision and much cheaper than scipy's Pade (which is the
+    fallback for larger steps).
+    """
+    if np.abs(A).sum(axis=0).max() > 0.5:
+        return expm(A)
+    E = np.eye(A.shape[0])
+    term = np.eye(A.shape[0])
+    for n in range(1, 17):
+        term = term @ A / n
+        E += term
+        if np.abs(term).max() < 1e-18:
+            break
+    return E
+
+
+@lru_cache(maxsize=512)
+def _axis_transition(m: float, k: float, d: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ZOH discretisation of m x'' + d x' + k x = f: x_{k+1} = Phi x_k + Gamma f."""
+    A = np.zeros((3, 3))
+    A[0, 1] = 1.0
+    A[1, 0] = -k / m
+    A[1, 1] = -d / m
+    A[1, 2] = 1.0 / m
+    E = _expm(A * dt)
+    return E[:2, :2].copy(), E[:2, 2].copy()
+
+
+def rotate_planar(vector: ArrayLike, yaw: float) -> np.ndarray:
+    """Rotate the (x, y) part of a planar (x, y, z-rotation) vector by yaw; keep the third."""
+    v = np.asarray(vector, dtype=float)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def pose_difference(a: ArrayLike, b: ArrayLike) -> np.ndarray:
+    """a - b for poses (x, y, yaw), the yaw difference wrapped to (-pi, pi]."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return np.array([a[0] - b[0], a[1] - b[1], wrap_angle(a[2] - b[2])])
+
+
+def admittance_step(
+    p_C: ArrayLike,
+    dp_C: ArrayLike,
+    p_R: ArrayLike,
+    dp_R: ArrayLike,
+    ddp_R: ArrayLike,
+    w_W: ArrayLike,
+    mass_diag: ArrayLike,
+    stiffness_diag: ArrayLike,
+    damping_diag: ArrayLike,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Advance eq. (1) by dt with held inputs; returns (p_C, dp_C) at the end of the step.
+
+    All vectors are (x, y, yaw) in F_W; ``w_W`` is (f_x, f_y, tau_z) in F_W.
+    """
+    p_C = np.asarray(p_C, dtype=float)
+    dp_C = np.asarray(dp_C, dtype=float)
+    # Reference yaw unwrapped next to p_C's yaw so the error is the wrapped difference.
+    p_R = np.asarray(p_R, dtype=float).copy()
+    p_R[2] = p_C[2] - wrap_angle(p_C[2] - p_R[2])
+    dp_R = np.asarray(dp_R, dtype=float)
+    ddp_R = np.asarray(ddp_R, dtype=float)
+    w_W = np.asarray(w_W, dtype=float)
+    p_next = np.empty(3)
+    dp_next = np.empty(3)
+    for i in range(3):
+        m, k, d = float(mass_diag[i]), float(stiffness_diag[i]), float(damping_diag[i])
+        Phi, Gamma = _axis_transition(m, k, d, dt)
+        f = w_W[i] + m * ddp_R[i] + d * dp_R[i] + k * p_R[i]
+        x = Phi @ np.array([p_C[i], dp_C[i]]) + Gamma * f
+        p_next[i], dp_next[i] = x
+    return p_next, dp_next
+
+
+def velocity_command(
+    p_C: ArrayLike, dp_C: ArrayLike, p_B: ArrayLike, kp: ArrayLike
+) -> np.ndarray:
+    """Eq. (4): u = dp_C + K_P (p_C - p_B) in F_W, rotated into F_B (yaw of p_B)."""
+    u_W = np.asarray(dp_C, dtype=float) + np.asarray(kp, dtype=float) * pose_difference(p_C, p_B)
+    return rotate_planar(u_W, -float(np.asarray(p_B)[2]))
+
+
+def storage(
+    pose_error: ArrayLike,
+    velocity_error: ArrayLike,
+    mass_diag: ArrayLike,
+    stiffness_diag: ArrayLike,
+) -> float:
+    """Eq. (7): V = 1/2 ev^T M ev + 1/2 ep^T K ep [J]."""
+    ep = np.asarray(pose_error, dtype=float)
+    ev = np.asarray(velocity_error, dtype=float)
+    return 0.5 * float(ev @ (np.asarray(mass_diag) * ev)) + 0.5 * float(
+        ep @ (np.asarray(stiffness_diag) * ep)
+    )
+
+
+class VariableAdmittance(LeafSystem):
+    """Discrete variable-admittance filter (eq. 1) producing the velocity command (eq. 4).
+
+    .. pydrake_system::
+
+        name: VariableAdmittance
+        input_ports:
+        - reference_pose
+        - reference_velocity
+        - reference_acceleration
+        - wrench
+        - robot_pose
+        - stiffness_scale
+        - damping_scale
+        output_ports:
+        - compliant_pose
+        - compliant_velocity
+        - pose_error
+        - velocity_error
+        - velocity_command
+        - storage
+
+    State: p_C (3), dp_C (3) and the command u (3, F_B), updated every ``period``; at each
+    tick the new p_C, dp_C come from :func:`admittance_step` and u from
+    :func:`velocity_command` with the new p_C, dp_C and the measured robot pose, then u is
+    held until the next tick. ``compliant_pose``, ``compliant_velocity`` and
+    ``velocity_command`` are state outputs; ``pose_error`` (p_C - p_R), ``velocity_error``
+    (dp_C - dp_R) and ``storage`` (eq. 7, with the current stiffness scale) depend on the
+    state and on the reference/scale inputs, which are state outputs upstream.
+    """
+
+    def __init__(
+        self,
+        params: AdmittanceParams,
+        period: float = 0.01,
+        initial_pose: ArrayLike = (0.0, 0.0, 0.0),
+    ) -> None:
+        super().__init__()
+        if not params.is_resolved:
+            raise ValueError(
+                "params must be resolved: call AdmittanceParams.resolved(mass, inertia_zz)"
+            )
+        params.validate()
+        if not period > 0:
+            raise ValueError(f"period must be > 0 (got {period})")
+        self._params = params
+        self._period = period
+        self._mass_diag = np.array([params.mass, params.mass, params.inertia_zz])
+        self._kp = np.asarray(params.kp, dtype=float)
+
+        self._reference_pose_port = self.DeclareVectorInputPort("reference_pose", 3)
+        self._reference_velocity_port = self.DeclareVectorInputPort("reference_velocity", 3)
+        self._reference_acceleration_port = self.DeclareVectorInputPort(
+            "reference_acceleration", 3
+        )
+        self._wrench_port = self.DeclareVectorInputPort("wrench", 3)
+        self._robot_pose_port = self.DeclareVectorInputPort("robot_pose", 3)
+        self._stiffness_scale_port = self.DeclareVectorInputPort("stiffness_scale", 1)
+        self._damping_scale_port = self.DeclareVectorInputPort("damping_scale", 1)
+
+        pose0 = np.asarray(initial_pose, dtype=float)
+        self._pose_index = self.DeclareDiscreteState(BasicVector(pose0))
+        self._velocity_index = self.DeclareDiscreteState(3)
+        self._command_index = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+
+        self.DeclareStateOutputPort("compliant_pose", self._pose_index)
+        self.DeclareStateOutputPort("compliant_velocity", self._velocity_index)
+        state_tickets = {self.xd_ticket()}
+        self.DeclareVectorOutputPort(
+            "pose_error", 3, self._calc_pose_error,
+            prerequisites_of_calc=state_tickets | {self._reference_pose_port.ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            "velocity_error", 3, self._calc_velocity_error,
+            prerequisites_of_calc=state_tickets | {self._reference_velocity_port.ticket()},
+        )
+        self.DeclareStateOutputPort("velocity_command", self._command_index)
+        self.DeclareVectorOutputPort(
+            "storage", 1, self._calc_storage,
+            prerequisites_of_calc=state_tickets | {
+                self._reference_pose_port.ticket(),
+                self._reference_velocity_port.ticket(),
+                self._stiffness_scale_port.ticket(),
+            },
+        )
+
+    # The diagonal of K(phi) and D(phi) for the given scales.
+    def stiffness_diag(self, c_k: float) -> np.ndarray:
+        p = self._params
+        return np.array([c_k * p.k_nominal, c_k * p.k_nominal, p.k_yaw])
+
+    def damping_diag(self, c_d: float) -> np.ndarray:
+        p = self._params
+        return np.array([c_d * p.d_nominal, c_d * p.d_nominal, p.d_yaw])
+
+    def _state(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
+        return (
+            context.get_discrete_state(self._pose_index).get_value(),
+            context.get_discrete_state(self._velocity_index).get_value(),
+        )
+
+    def _update(self, context: Context, state: DiscreteValues) -> None:
+        p_C, dp_C = self._state(context)
+        p_B = self._robot_pose_port.Eval(context)
+        w_W = rotate_planar(self._wrench_port.Eval(context), p_B[2])
+        p_next, dp_next = admittance_step(
+            p_C,
+            dp_C,
+            self._reference_pose_port.Eval(context),
+            self._reference_velocity_port.Eval(context),
+            self._reference_acceleration_port.Eval(context),
+            w_W,
+            self._mass_diag,
+            self.stiffness_diag(self._stiffness_scale_port.Eval(context)[0]),
+            self.damping_diag(self._damping_scale_port.Eval(context)[0]),
+            self._period,
+        )
+        state.get_mutable_vector(self._pose_index).SetFromVector(p_next)
+        state.get_mutable_vector(self._velocity_index).SetFromVector(dp_next)
+        state.get_mutable_vector(self._command_index).SetFromVector(
+            velocity_command(p_next, dp_next, p_B, self._kp)
+        )
+
+    def _calc_pose_error(self, context: Context, output: BasicVector) -> None:
+        p_C, _ = self._state(context)
+        output.SetFromVector(pose_difference(p_C, self._reference_pose_port.Eval(context)))
+
+    def _calc_velocity_error(self, context: Context, output: BasicVector) -> None:
+        _, dp_C = self._state(context)
+        output.SetFromVector(dp_C - self._reference_velocity_port.Eval(context))
+
+    def _calc_storage(self, context: Context, output: BasicVector) -> None:
+        p_C, dp_C = self._state(context)
+        ep = pose_difference(p_C, self._reference_pose_port.Eval(context))
+        ev = dp_C - self._reference_velocity_port.Eval(context)
+        c_k = self._stiffness_scale_port.Eval(context)[0]
+        output.SetAtIndex(0, storage(ep, ev, self._mass_diag, self.stiffness_diag(c_k)))

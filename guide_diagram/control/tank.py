@@ -1,0 +1,129 @@
+"""Energy tank that keeps the variable admittance passive, eq. (5)–(6).
+
+The tank stores the energy the admittance dissipates and pays for stiffness increases:
+
+.. math::
+
+    e(t) = e(0) + \\int_0^t \\Big[ \\dot{\\bar e}^T \\bar D(\\phi) \\dot{\\bar e}
+           - \\tfrac12 \\bar e^T \\dot{\\bar K}(\\phi) \\bar e \\Big] d\\sigma,
+    \\qquad \\bar e = \\bar p_C - \\bar p_R .
+
+Discretisation (one step of length dt): the dissipated energy is
+dt * ev^T D ev and the energy a change of the stiffness scale from c_prev to c_req injects
+is 0.5 (c_req - c_prev) k_N |ep|^2 (the exact integral of the K-dot term over a step in
+which K jumps). The candidate level is computed first; if it falls below e_min the
+stiffness change is refused (eq. 6: c-dot = 0, the scale is held) and only the dissipated
+energy is stored. Finally the level is saturated at e_max.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from guide_diagram.sim.scenario import AdmittanceParams, TankParams
+
+
+def tank_step(
+    energy: float,
+    c_prev: float,
+    c_requested: float,
+    pose_error: ArrayLike,
+    velocity_error: ArrayLike,
+    damping: ArrayLike,
+    k_nominal: float,
+    dt: float,
+    params: TankParams,
+) -> tuple[float, float]:
+    """One update of eq. (5)–(6).
+
+    Args:
+        energy: tank level e_k [J].
+        c_prev: stiffness scale applied so far.
+        c_requested: stiffness scale the policy asks for now.
+        pose_error: linear part of p_C - p_R (2-vector) [m].
+        velocity_error: linear part of dp_C - dp_R (2-vector) [m/s].
+        damping: the 2x2 block D-bar(phi) [N s/m].
+        k_nominal: k_N [N/m].
+        dt: step [s].
+        params: bounds; with ``params.enabled`` False every request passes and e is unbounded.
+
+    Returns:
+        (e_{k+1}, c applied).
+    """
+    ep = np.asarray(pose_error, dtype=float)[:2]
+    ev = np.asarray(velocity_error, dtype=float)[:2]
+    D = np.asarray(damping, dtype=float).reshape(2, 2)
+    dissipated = dt * float(ev @ D @ ev)
+    injected = 0.5 * (c_requested - c_prev) * k_nominal * float(ep @ ep)
+    candidate = energy + dissipated - injected
+    if not params.enabled:
+        return candidate, c_requested
+    if candidate < params.e_min:
+        return min(energy + dissipated, params.e_max), c_prev
+    return min(candidate, params.e_max), c_requested
+
+
+class EnergyTank(LeafSystem):
+    """Gates the stiffness scale requested by the SlopeScheduler through the energy tank.
+
+    .. pydrake_system::
+
+        name: EnergyTank
+        input_ports:
+        - pose_error
+        - velocity_error
+        - requested_stiffness_scale
+        - damping_scale
+        output_ports:
+        - stiffness_scale
+        - energy
+
+    Discrete state [e, c] updated every ``period`` by :func:`tank_step`; both outputs are
+    state (no direct feedthrough), so the admittance -> tank -> admittance loop has no
+    algebraic loop. The damping block is D-bar = damping_scale * d_N * I2. The initial
+    stiffness scale is 1 (nominal).
+    """
+
+    def __init__(
+        self,
+        params: TankParams,
+        admittance_params: AdmittanceParams,
+        period: float = 0.01,
+    ) -> None:
+        super().__init__()
+        params.validate()
+        if not admittance_params.is_resolved:
+            raise ValueError("admittance_params must be resolved (mass and inertia_zz set)")
+        self._params = params
+        self._k_nominal = admittance_params.k_nominal
+        self._d_nominal = admittance_params.d_nominal
+        self._period = period
+        self._pose_error_port = self.DeclareVectorInputPort("pose_error", 3)
+        self._velocity_error_port = self.DeclareVectorInputPort("velocity_error", 3)
+        self._requested_port = self.DeclareVectorInputPort("requested_stiffness_scale", 1)
+        self._damping_port = self.DeclareVectorInputPort("damping_scale", 1)
+        self._energy_index = self.DeclareDiscreteState(BasicVector([params.e_init]))
+        self._scale_index = self.DeclareDiscreteState(BasicVector([1.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("stiffness_scale", self._scale_index)
+        self.DeclareStateOutputPort("energy", self._energy_index)
+
+    def _update(self, context: Context, state: DiscreteValues) -> None:
+        energy = context.get_discrete_state(self._energy_index).GetAtIndex(0)
+        c_prev = context.get_discrete_state(self._scale_index).GetAtIndex(0)
+        c_d = self._damping_port.Eval(context)[0]
+        energy_next, c_next = tank_step(
+            energy,
+            c_prev,
+            self._requested_port.Eval(context)[0],
+            self._pose_error_port.Eval(context),
+            self._velocity_error_port.Eval(context),
+            c_d * self._d_nominal * np.eye(2),
+            self._k_nominal,
+            self._period,
+            self._params,
+        )
+        state.get_mutable_vector(self._energy_index).SetAtIndex(0, energy_next)
+        state.get_mutable_vector(self._scale_index).SetAtIndex(0, c_next)

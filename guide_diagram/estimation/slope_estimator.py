@@ -1,0 +1,323 @@
+"""Terrain slope estimation from the front depth camera (paper Sec. V).
+
+"The estimate of phi is obtained by applying RANSAC plane fitting to the point cloud
+from the robot's front depth camera. For real-time execution, the cloud is downsampled
+by a factor of 25, and RANSAC is applied with a 0.01 m inlier threshold. The plane
+normal is extracted in F_W, transformed into F_B, conditioned upwards, and projected
+onto the sagittal plane x_B z_B. The slope angle phi is then computed using atan2 on the
+projected components. [...] a deadband sets phi = 0 below 0.025 rad."
+
+Choice where the paper is ambiguous: "transformed into F_B" is read as the
+gravity-aligned heading frame H (the yaw of F_B only, DESIGN.md), so that body pitch
+and roll, which the camera pose already accounts for, do not bias phi; phi is then the
+inclination of the terrain along the robot's heading, positive uphill:
+
+.. math::
+
+    n_W = R_{WC}\\, n_C, \\qquad n_H = R_z(-\\psi)\\, n_W, \\qquad
+    n_H \\leftarrow \\operatorname{sign}(n_{H,z})\\, n_H, \\qquad
+    \\phi = \\operatorname{atan2}(-n_{H,x},\\; n_{H,z}),
+    \\qquad \\phi \\leftarrow 0 \\text{ if } |\\phi| < \\phi_{db}.
+
+The pure function :func:`estimate_slope` does the work; :class:`SlopeEstimator` is the
+10 Hz LeafSystem around it.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraph
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.perception import PointCloud
+from pydrake.systems.framework import (
+    Context,
+    DiagramBuilder,
+    DiscreteValues,
+    LeafSystem,
+    OutputPort,
+)
+
+from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
+
+
+@dataclass
+class SlopeParams:
+    """RANSAC slope estimator parameters (paper Sec. V).
+
+    Attributes:
+        downsample: keep every ``downsample``-th finite point (paper: 25).
+        inlier_threshold: RANSAC inlier distance to the plane (m; paper: 0.01).
+        deadband: |phi| below this reads 0 (rad; paper: 0.025).
+        ransac_n: points per RANSAC hypothesis (3 defines a plane).
+        iterations: RANSAC iterations.
+        seed: open3d random seed, set before every fit (which runs on one thread) so
+            results are reproducible.
+        min_points: fewest points after downsampling, and fewest plane inliers, for a
+            valid estimate (with 160 x 120 images about 768 points remain).
+        max_tilt: planes tilted more than this from horizontal (rad) are not terrain
+            (a wall or the side of the embankment filling the view) and give no
+            estimate; 0.6 rad (34 deg) is far above any walkable slope. Not in the
+            paper, which has no walls in view; without it a wall would read phi ~ pi/2.
+    """
+
+    downsample: int = 25
+    inlier_threshold: float = 0.01
+    deadband: float = 0.025
+    ransac_n: int = 3
+    iterations: int = 100
+    seed: int = 0
+    min_points: int = 30
+    max_tilt: float = 0.6
+
+    def validate(self) -> "SlopeParams":
+        """Raises ValueError naming the field and the rule; returns self."""
+        for name in ("downsample", "iterations", "seed", "ransac_n", "min_points"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an int, got {value!r}")
+        if self.downsample < 1:
+            raise ValueError(f"downsample must be >= 1, got {self.downsample}")
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if self.ransac_n < 3:
+            raise ValueError(f"ransac_n must be >= 3, got {self.ransac_n}")
+        if self.min_points < self.ransac_n:
+            raise ValueError(
+                f"min_points must be >= ransac_n, got {self.min_points} < {self.ransac_n}"
+            )
+        if not (math.isfinite(self.inlier_threshold) and self.inlier_threshold > 0.0):
+            raise ValueError(f"inlier_threshold must be > 0, got {self.inlier_threshold}")
+        if not (math.isfinite(self.deadband) and 0.0 <= self.deadband < math.pi / 2):
+            raise ValueError(f"deadband must be in [0, pi/2), got {self.deadband}")
+        if not (math.isfinite(self.max_tilt) and 0.0 < self.max_tilt <= math.pi / 2):
+            raise ValueError(f"max_tilt must be in (0, pi/2], got {self.max_tilt}")
+        return self
+
+
+def _open3d():
+    # Imported on first use: open3d is heavy and needs libusb at import time.
+    import open3d
+
+    return open3d
+
+
+def slope_from_normal(n_W: ArrayLike, yaw: float, deadband: float = 0.0) -> float:
+    """phi (rad) of a plane with normal ``n_W`` (either sign) along the heading ``yaw``.
+
+    The normal is rotated by -yaw about z_W into the heading frame, made upward, and
+    phi = atan2(-n_x, n_z) (the sagittal components); |phi| < ``deadband`` gives 0.
+    """
+    n_W = np.asarray(n_W, float)
+    c, s = math.cos(yaw), math.sin(yaw)
+    n_x = c * n_W[0] + s * n_W[1]
+    n_z = n_W[2]
+    if n_z < 0.0:
+        n_x, n_z = -n_x, -n_z
+    phi = math.atan2(-n_x, n_z)
+    return 0.0 if abs(phi) < deadband else phi
+
+
+def estimate_slope(
+    points_C: ArrayLike,
+    X_WC: RigidTransform,
+    yaw: float,
+    params: SlopeParams | None = None,
+) -> tuple[float, bool]:
+    """Slope phi (rad) of the dominant plane in a camera point cloud, along the heading.
+
+    Args:
+        points_C: N x 3 points in the camera frame C (Drake convention: +z optical axis,
+            +x right, +y down), m. Non-finite rows (invalid pixels) are dropped.
+        X_WC: camera pose in the world. Only its rotation is used (gravity direction);
+            on the robot it comes from the state estimate.
+        yaw: heading of the base (rad), defines the sagittal plane.
+        params: :class:`SlopeParams`.
+
+    Returns:
+        (phi, ok). phi positive uphill, 0 inside the deadband. ``ok`` is False (and phi
+        0.0) when fewer than ``min_points`` points remain after downsampling, RANSAC
+        finds no plane with ``min_points`` inliers, or the plane is tilted more than
+        ``max_tilt``. Never raises on bad clouds (invalid ``params`` raise ValueError).
+    """
+    params = (params or SlopeParams()).validate()
+    try:
+        P = np.asarray(points_C)
+    except (TypeError, ValueError):
+        return 0.0, False
+    if not np.issubdtype(P.dtype, np.number) or not math.isfinite(yaw):
+        return 0.0, False
+    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] == 0:
+        return 0.0, False
+    # Column by column: on the N x 3 transposed view of a Drake PointCloud (float32) this
+    # is 10x faster than a row-wise reduction. Only the kept rows become float64.
+    finite = np.isfinite(P[:, 0]) & np.isfinite(P[:, 1]) & np.isfinite(P[:, 2])
+    P = np.ascontiguousarray(P[np.flatnonzero(finite)[:: params.downsample]], dtype=float)
+    if P.shape[0] < params.min_points:
+        return 0.0, False
+    o3d = _open3d()
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
+    # open3d runs RANSAC iterations on several threads drawing from one generator, so
+    # a seed alone does not make it reproducible (measured: 3 different results in 50
+    # calls on 2 threads); one thread does, and costs nothing on 768 points.
+    threads = o3d.utility.get_max_threads()
+    o3d.utility.set_max_threads(1)
+    o3d.utility.random.seed(params.seed)
+    try:
+        plane, inliers = cloud.segment_plane(
+            params.inlier_threshold, params.ransac_n, params.iterations
+        )
+    except RuntimeError:
+        return 0.0, False
+    finally:
+        o3d.utility.set_max_threads(threads)
+    n_C = np.asarray(plane, float).reshape(4)[:3]
+    norm = float(np.linalg.norm(n_C))
+    if len(inliers) < params.min_points or not math.isfinite(norm) or norm < 1e-9:
+        return 0.0, False
+    n_W = X_WC.rotation().matrix() @ (n_C / norm)
+    if abs(n_W[2]) < math.cos(params.max_tilt):
+        return 0.0, False
+    return slope_from_normal(n_W, yaw, params.deadband), True
+
+
+class SlopeEstimator(LeafSystem):
+    """Periodic RANSAC slope estimate from the depth camera's point cloud (paper Sec. V).
+
+    @system
+    name: SlopeEstimator
+    input_ports:
+    - point_cloud
+    - camera_pose
+    - robot_pose
+    output_ports:
+    - slope
+    - valid
+    @endsystem
+
+    - ``point_cloud``: PointCloud (abstract) in the camera frame C, e.g. from
+      ``DepthImageToPointCloud``. Connect it straight to the sensor (no ZeroOrderHold):
+      it is evaluated inside this system's periodic event, so the camera renders at
+      this system's rate, from the state at the event time.
+    - ``camera_pose``: RigidTransform X_WC (abstract); only its rotation is used.
+    - ``robot_pose``: (x, y, yaw) of the base in F_W (m, m, rad); only yaw is used.
+    - ``slope``: phi (rad), discrete state, positive uphill along the heading.
+    - ``valid``: 1.0 when the last update produced a plane, else 0.0.
+
+    Every ``period`` seconds (from t = 0) :func:`estimate_slope` runs on the inputs.
+    When it succeeds, ``slope`` takes the new phi and ``valid`` 1; otherwise ``slope``
+    keeps its last good value (0 until the first success) and ``valid`` is 0.
+
+    Timing: Drake publishes before it applies the discrete updates of the same instant,
+    so a logger sampling ``slope`` at a tick time t records the estimate of the tick
+    before (at t = 0, the initial 0). Compare ``slope`` at t with the ground truth at
+    t - period when the heading changes quickly (while turning at 0.25 rad/s on the
+    8.5 deg slope the lag alone makes up to 0.004 rad).
+    """
+
+    def __init__(self, params: SlopeParams | None = None, period: float = 0.1) -> None:
+        super().__init__()
+        self._params = (params or SlopeParams()).validate()
+        if not (math.isfinite(period) and period > 0.0):
+            raise ValueError(f"period must be > 0, got {period}")
+        _open3d()  # import now (about 0.7 s), not inside the first tick of a timed run
+        self._point_cloud_port = self.DeclareAbstractInputPort(
+            "point_cloud", AbstractValue.Make(PointCloud())
+        )
+        self._camera_pose_port = self.DeclareAbstractInputPort(
+            "camera_pose", AbstractValue.Make(RigidTransform())
+        )
+        self._robot_pose_port = self.DeclareVectorInputPort("robot_pose", 3)
+        self._slope_index = self.DeclareDiscreteState(1)
+        self._valid_index = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self._slope_port = self.DeclareStateOutputPort("slope", self._slope_index)
+        self._valid_port = self.DeclareStateOutputPort("valid", self._valid_index)
+
+    @property
+    def params(self) -> SlopeParams:
+        return self._params
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        cloud = self._point_cloud_port.Eval(context)
+        X_WC = self._camera_pose_port.Eval(context)
+        yaw = float(self._robot_pose_port.Eval(context)[2])
+        phi, ok = estimate_slope(cloud.xyzs().T, X_WC, yaw, self._params)
+        if ok:
+            discrete_state.get_mutable_vector(self._slope_index).SetAtIndex(0, phi)
+            discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 1.0)
+        else:
+            discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 0.0)
+
+
+def slope_error_summary(
+    t: ArrayLike,
+    phi_hat: ArrayLike,
+    phi_true: ArrayLike,
+    window: float = 1.0,
+    change_tol: float = 1e-3,
+) -> dict[str, float]:
+    """Tracking error of a logged slope estimate on the slope, away from transitions.
+
+    The issue's walking target: median |phi_hat - phi_true| on the slope (samples where
+    |phi_true| > ``change_tol``), leaving out samples within ``window`` seconds of a
+    change of phi_true by more than ``change_tol`` between samples (a transition seen by
+    the camera, which then looks at two planes; the tolerance ignores the tiny changes
+    that heading wobble makes while walking). Returns
+    ``median``, ``p90``, ``max`` (rad) and ``count`` of the samples kept (NaN stats
+    when none is left).
+    """
+    t, phi_hat, phi_true = (np.asarray(a, float).ravel() for a in (t, phi_hat, phi_true))
+    if not (t.shape == phi_hat.shape == phi_true.shape):
+        raise ValueError("t, phi_hat and phi_true must have the same length")
+    if not window >= 0.0:
+        raise ValueError(f"window must be >= 0, got {window}")
+    changes = t[1:][np.abs(np.diff(phi_true)) > change_tol]
+    keep = np.abs(phi_true) > change_tol
+    if changes.size:
+        distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
+        keep &= distance > window
+    err = np.abs(phi_hat[keep] - phi_true[keep])
+    if err.size == 0:
+        return {"median": math.nan, "p90": math.nan, "max": math.nan, "count": 0}
+    return {
+        "median": float(np.median(err)),
+        "p90": float(np.percentile(err, 90)),
+        "max": float(err.max()),
+        "count": int(err.size),
+    }
+
+
+def add_slope_estimator(
+    builder: DiagramBuilder,
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    camera_frame: Frame,
+    robot_pose: OutputPort | None = None,
+    camera_params: CameraParams | None = None,
+    params: SlopeParams | None = None,
+    name: str = "slope_estimator",
+) -> tuple["SlopeEstimator", DepthCameraPorts]:
+    """Adds the depth camera on ``camera_frame`` and a :class:`SlopeEstimator` fed by it.
+
+    The estimator runs at ``camera_params.period`` and reads the camera's point cloud and
+    pose directly (no ZeroOrderHold). ``robot_pose`` (x, y, yaw), when given, is
+    connected to the estimator's ``robot_pose`` input; otherwise that input is left for
+    the caller. Hide the robot's own geometry from the camera first
+    (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
+    otherwise. Returns (estimator, camera ports).
+    """
+    camera_params = (camera_params or CameraParams()).validate()
+    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
+    estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
+    builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
+    builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
+    if robot_pose is not None:
+        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
+    return estimator, camera

@@ -1,0 +1,159 @@
+"""Scenario metrics written to ``summary.json`` (computed from the logs only)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+LOG_PERIOD = 0.01
+
+if TYPE_CHECKING:
+    from guide_diagram.sim.diagram import GuideDiagram
+
+
+def along_path_velocity(logs: dict[str, np.ndarray]) -> np.ndarray:
+    """Base velocity projected on the reference heading x_R [m/s] (v_B is in F_B)."""
+    v_B, yaw_B, yaw_R = logs["v_B"], logs["p_B"][:, 2], logs["p_R"][:, 2]
+    c, s = np.cos(yaw_B), np.sin(yaw_B)
+    v_W = np.stack([c * v_B[:, 0] - s * v_B[:, 1], s * v_B[:, 0] + c * v_B[:, 1]], axis=1)
+    return v_W[:, 0] * np.cos(yaw_R) + v_W[:, 1] * np.sin(yaw_R)
+
+
+def along_path_offset(logs: dict[str, np.ndarray], a: str, b: str) -> np.ndarray:
+    """(p_a - p_b) projected on the reference heading x_R [m]."""
+    d = logs[a][:, :2] - logs[b][:, :2]
+    yaw_R = logs["p_R"][:, 2]
+    return d[:, 0] * np.cos(yaw_R) + d[:, 1] * np.sin(yaw_R)
+
+
+def generic_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
+    """Tracking, interaction and completion metrics every guided run reports."""
+    path = built.path
+    tracking = np.linalg.norm(logs["p_B"][:, :2] - logs["p_R"][:, :2], axis=1)
+    force = np.linalg.norm(logs["w_hat"][:, :2], axis=1)
+    s = logs["s"]
+    from guide_diagram.sim.diagram import COMPLETION_TOLERANCE
+
+    done = np.nonzero(s >= path.length - COMPLETION_TOLERANCE)[0]
+    return {
+        "path_length": float(path.length),
+        "final_arc_length": float(s[-1]),
+        "completed": bool(done.size > 0),
+        "time_to_complete": float(logs["t"][done[0]]) if done.size else None,
+        "tracking_error_mean": float(np.mean(tracking)),
+        "tracking_error_max": float(np.max(tracking)),
+        "interaction": float(np.mean(force)),
+        "max_force": float(np.max(force)),
+        "tank_min": float(np.min(logs["tank"])),
+        "tank_max": float(np.max(logs["tank"])),
+    }
+
+
+def _moving_average(x: np.ndarray, samples: int) -> np.ndarray:
+    if samples <= 1 or len(x) < samples:
+        return x
+    kernel = np.ones(samples) / samples
+    return np.convolve(x, kernel, mode="same")
+
+
+def user_stop_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | None]:
+    """How the robot answers the user's scripted stop (the study's stop at ~20 s for 3 s).
+
+    ``stop_time``: seconds from the user stopping until the robot's speed along the path
+    (0.5 s moving average, which removes the trot's in-stride oscillation) falls below
+    0.1 m/s; ``resume_time``: seconds from the user walking again until it exceeds
+    0.1 m/s. None when that never happens (or the run ended first).
+    """
+    stops = [e for e in built.scenario.human.events if e.kind == "stop"]
+    if not built.scenario.human.enabled or not stops:
+        return {}
+    event = stops[0]
+    t = logs["t"]
+    speed = _moving_average(along_path_velocity(logs), int(round(0.5 / LOG_PERIOD)))
+    t_stop, t_resume = event.start, event.start + event.duration
+    stopped = np.nonzero((t >= t_stop) & (np.abs(speed) < 0.1))[0]
+    moving = np.nonzero((t >= t_resume) & (speed > 0.1))[0]
+    return {
+        "user_stop_at": float(t_stop),
+        "user_resume_at": float(t_resume),
+        "stop_time": float(t[stopped[0]] - t_stop) if stopped.size else None,
+        "resume_time": float(t[moving[0]] - t_resume) if moving.size else None,
+    }
+
+
+def stop_force_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
+    """Fig. 3: the stopping test against the closed form of eq. (1) at steady state.
+
+    With the robot on the path and a force F opposing the motion, the robot stops when
+    F >= d_N v_nom; it then rests with p_C a distance (F - d_N v_nom)/k_N behind p_R. For a
+    smaller F it keeps moving at v_nom - F/d_N.
+    """
+    events = built.scenario.scripted_wrench
+    t_force = min(e.start for e in events)
+    force = float(np.linalg.norm(np.sum([e.wrench_B[:2] for e in events], axis=0)))
+    adm = built.admittance_params
+    v_nom = built.path.speed
+    t = logs["t"]
+    before = (t >= 3.0) & (t < t_force)
+    tail = t >= t[-1] - 2.0
+    force_to_stop = adm.d_nominal * v_nom
+    stops = force >= force_to_stop
+    speed = along_path_velocity(logs)
+    offset = -along_path_offset(logs, "p_C", "p_R")
+    metrics: dict[str, float | bool] = {
+        "force_applied": force,
+        "force_time": float(t_force),
+        "force_to_stop_closed_form": float(force_to_stop),
+        "stops_closed_form": bool(stops),
+        "w_hat_x_mean_before": float(np.mean(logs["w_hat"][before, 0])) if before.any() else None,
+        "w_hat_x_final": float(np.mean(logs["w_hat"][tail, 0])),
+        "w_true_x_final": float(np.mean(logs["w_true"][tail, 0])),
+        "final_speed": float(np.mean(speed[tail])),
+        "final_offset_C_behind_R": float(np.mean(offset[tail])),
+        "final_position_drift": float(np.ptp(logs["p_B"][tail, 0]) + np.ptp(logs["p_B"][tail, 1])),
+    }
+    if stops:
+        predicted = (force - force_to_stop) / adm.k_nominal
+        metrics["offset_closed_form"] = float(predicted)
+        metrics["offset_relative_error"] = _relative(metrics["final_offset_C_behind_R"], predicted)
+    else:
+        predicted = v_nom - force / adm.d_nominal
+        metrics["speed_closed_form"] = float(predicted)
+        metrics["speed_relative_error"] = _relative(metrics["final_speed"], predicted)
+    return metrics
+
+
+def _relative(measured: float, predicted: float) -> float:
+    return float(abs(measured - predicted) / max(abs(predicted), 1e-9))
+
+
+def summarize(
+    built: GuideDiagram, logs: dict[str, np.ndarray], duration: float, wall_time_s: float
+) -> dict:
+    """``summary.json``: the run's identity, timing, admittance parameters and metrics."""
+    scenario = built.scenario
+    simulated = float(logs["t"][-1]) if len(logs["t"]) else 0.0
+    summary: dict = {
+        "scenario": scenario.name,
+        "locomotion": scenario.locomotion,
+        "duration": float(duration),
+        "simulated_time": simulated,
+        "fell": bool(logs["fell"]),
+        "wall_time_s": float(wall_time_s),
+        "rtf": float(simulated / wall_time_s) if wall_time_s > 0 else math.inf,
+        "seed": scenario.seed,
+        "stiffness_policy": scenario.stiffness_policy,
+        "damping_policy": scenario.damping_policy,
+        "tank_enabled": scenario.tank.enabled,
+        "admittance": {
+            **built.admittance_params.summary(),
+            "kp": [float(k) for k in built.admittance_params.kp],
+        },
+    }
+    summary.update(generic_metrics(built, logs))
+    summary.update(user_stop_metrics(built, logs))
+    if scenario.scripted_wrench:
+        summary["stop_force"] = stop_force_metrics(built, logs)
+    return summary

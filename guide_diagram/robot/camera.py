@@ -1,0 +1,293 @@
+"""The front depth camera: an RgbdSensor rendered by RenderEngineVtk, and its point cloud.
+
+ANYmal D carries Intel RealSense D435 depth cameras; the defaults follow its depth
+stream (vertical field of view about 58 deg) at a reduced 160 x 120 resolution, which
+is plenty for a plane fit after the paper's 25x downsampling (768 points). The rendered
+depth is exact unless ``CameraParams.depth_noise`` > 0 (:class:`DepthNoise`, a stereo
+camera's error growing with the square of the depth; with 0.005 m at 1 m the standing
+estimate on the 8.5 deg ramp scatters by about 0.001 rad and flat still reads 0).
+
+The sensor renders on demand: nothing is rendered until a consumer evaluates the
+``point_cloud`` (or ``depth_image``) port. The intended consumer is the
+:class:`~guide_diagram.estimation.slope_estimator.SlopeEstimator`, whose periodic event reads the port
+directly, so one frame is rendered per estimator tick (``CameraParams.period``) from
+the state at that instant. A ZeroOrderHold in between would hand the estimator the
+previous frame (an all-zero image at t = 0), so there is none.
+
+Cost (measured with drake 1.51.1 on this 2-core machine): SceneGraph updates the render
+engine's copy of the pose of every *dynamic* geometry with a perception role at each
+pose update, i.e. every plant step. With the guide dog's geometry perceptible that added
+about 0.27 ms to each pose update (17 -> 282 us, pose update + contact query); with
+``robot.hide_robot_from_perception`` it adds about 1 us (the terrain is anchored). One
+estimator tick (160 x 120 depth render 0.8 ms, point cloud 0.1 ms, RANSAC fit 0.2 ms)
+takes about 1.2 ms, i.e. 12 us per 1 ms plant step at 10 Hz. The robot's own legs are
+not in the front camera's view when standing or trotting, so hiding it changes no image.
+
+*Render threads.* VTK renders headless through Mesa's llvmpipe, which by default starts
+one render thread per core. On this 2-core machine those threads made every frame cost
+the rest of the loop about 45 ms (measured on ``study-test-2`` with the walking robot:
+0.67x real time with them, 0.99x without; the render itself is under 4 ms either way).
+Importing this module therefore sets ``LP_NUM_THREADS=0`` (render in the calling thread)
+unless the environment already sets it; it must be in place before the first render.
+"""
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    ClippingRange,
+    DepthRange,
+    DepthRenderCamera,
+    FrameId,
+    MakeRenderEngineVtk,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.perception import BaseField, DepthImageToPointCloud
+from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
+
+os.environ.setdefault("LP_NUM_THREADS", "0")  # see "Render threads" above
+
+RENDERER_NAME = "vtk"
+# Pixels added to the principal point given to RenderEngineVtk, see
+# CameraParams.render_camera_info.
+VTK_PRINCIPAL_POINT_SHIFT = 0.5
+
+
+@dataclass
+class CameraParams:
+    """Depth camera intrinsics and rate.
+
+    Attributes:
+        width, height: image size (pixels).
+        fov_y: vertical field of view (rad); RealSense D435 depth: about 58 deg.
+        period: sampling period of the consumer (s); 0.1 s = the paper's 10 Hz.
+        near, far: clipping and valid depth range (m); depths outside are dropped
+            (they become non-finite points).
+        depth_noise: standard deviation of the depth error at 1 m (m); the error grows
+            with the square of the depth, as for stereo depth cameras (a RealSense
+            D435 is specified below 2 % at 2 m, i.e. depth_noise about 0.005-0.01).
+            0 (default): exact rendered depth.
+        noise_seed: seed of the depth noise; the noise of a frame is a function of the
+            seed and the frame's time only, so runs are reproducible.
+    """
+
+    width: int = 160
+    height: int = 120
+    fov_y: float = math.radians(58.0)
+    period: float = 0.1
+    near: float = 0.1
+    far: float = 10.0
+    depth_noise: float = 0.0
+    noise_seed: int = 0
+
+    def validate(self) -> "CameraParams":
+        """Raises ValueError naming the field and the rule; returns self."""
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if not (math.isfinite(self.fov_y) and 0.0 < self.fov_y < math.pi):
+            raise ValueError(f"fov_y must be in (0, pi) rad, got {self.fov_y}")
+        if not (math.isfinite(self.period) and self.period > 0.0):
+            raise ValueError(f"period must be > 0, got {self.period}")
+        if not (math.isfinite(self.near) and self.near > 0.0):
+            raise ValueError(f"near must be > 0, got {self.near}")
+        if not (math.isfinite(self.far) and self.far > self.near):
+            raise ValueError(f"far must be > near, got far {self.far} near {self.near}")
+        if not (math.isfinite(self.depth_noise) and self.depth_noise >= 0.0):
+            raise ValueError(f"depth_noise must be >= 0, got {self.depth_noise}")
+        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, int):
+            raise ValueError(f"noise_seed must be an int, got {self.noise_seed!r}")
+        if self.noise_seed < 0:
+            raise ValueError(f"noise_seed must be >= 0, got {self.noise_seed}")
+        return self
+
+    def camera_info(self) -> CameraInfo:
+        """Pinhole intrinsics of the images, principal point at the image centre.
+
+        Focal length f = height / (2 tan(fov_y / 2)) pixels, principal point
+        ((width - 1) / 2, (height - 1) / 2) in Drake's pixel coordinates.
+        """
+        return CameraInfo(self.width, self.height, self.fov_y)
+
+    def render_camera_info(self) -> CameraInfo:
+        """The intrinsics handed to RenderEngineVtk so that its images match :meth:`camera_info`.
+
+        Measured with drake 1.51.1: RenderEngineVtk renders with its principal point half
+        a pixel up and left of the one in the CameraInfo it is given (a plane seen at 30
+        deg pitch came out tilted by about 0.004 rad, a bias as big as the estimator's
+        error budget). Giving the renderer a principal point shifted by
+        :data:`VTK_PRINCIPAL_POINT_SHIFT` makes the rendered image consistent with
+        :meth:`camera_info`, which ``DepthImageToPointCloud`` uses; ``test_camera``
+        checks it by deprojecting a known plane.
+        """
+        info = self.camera_info()
+        return CameraInfo(
+            self.width,
+            self.height,
+            info.focal_x(),
+            info.focal_y(),
+            info.center_x() + VTK_PRINCIPAL_POINT_SHIFT,
+            info.center_y() + VTK_PRINCIPAL_POINT_SHIFT,
+        )
+
+
+@dataclass
+class DepthCameraPorts:
+    """What :func:`add_depth_camera` adds: the systems and the ports to connect.
+
+    ``point_cloud``: PointCloud (xyz, camera frame C, Drake convention: +z along the
+    optical axis, +x right, +y down; invalid pixels are non-finite points).
+    ``camera_pose``: RigidTransform X_WC. ``depth_image``: ImageDepth32F (m), with the
+    depth noise when there is some.
+    """
+
+    point_cloud: OutputPort
+    camera_pose: OutputPort
+    depth_image: OutputPort
+    sensor: RgbdSensor
+    to_point_cloud: DepthImageToPointCloud
+
+
+def add_depth_camera(
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    parent_frame_id: FrameId,
+    X_PC: RigidTransform,
+    params: CameraParams | None = None,
+    name: str = "front_camera",
+) -> DepthCameraPorts:
+    """Adds a depth camera with frame C at ``X_PC`` in the SceneGraph frame ``parent_frame_id``.
+
+    Registers a headless RenderEngineVtk (default ``RenderEngineVtkParams()``) under
+    :data:`RENDERER_NAME` the first time, then adds an ``RgbdSensor`` (only its depth
+    image is ever evaluated, so only depth is rendered) and a ``DepthImageToPointCloud``
+    whose ``camera_pose`` input is left unconnected, so the cloud stays in C (with
+    :class:`DepthNoise` in between when ``params.depth_noise`` > 0). ``X_PC``
+    follows Drake's camera convention (+z optical axis, +x right, +y down). Call before
+    ``builder.Build()``.
+    """
+    params = (params or CameraParams()).validate()
+    if not scene_graph.HasRenderer(RENDERER_NAME):
+        scene_graph.AddRenderer(RENDERER_NAME, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    core = RenderCameraCore(
+        RENDERER_NAME,
+        params.render_camera_info(),
+        ClippingRange(params.near, params.far),
+        RigidTransform(),
+    )
+    depth_camera = DepthRenderCamera(core, DepthRange(params.near, params.far))
+    sensor = builder.AddNamedSystem(
+        f"{name}_sensor", RgbdSensor(parent_frame_id, X_PC, depth_camera)
+    )
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    to_cloud = builder.AddNamedSystem(
+        f"{name}_to_point_cloud",
+        DepthImageToPointCloud(params.camera_info(), PixelType.kDepth32F, 1.0, BaseField.kXYZs),
+    )
+    depth_image = sensor.depth_image_32F_output_port()
+    if params.depth_noise > 0.0:
+        noise = builder.AddNamedSystem(
+            f"{name}_depth_noise",
+            DepthNoise(params.width, params.height, params.depth_noise, params.noise_seed),
+        )
+        builder.Connect(depth_image, noise.GetInputPort("depth_image"))
+        depth_image = noise.GetOutputPort("noisy_depth_image")
+    builder.Connect(depth_image, to_cloud.depth_image_input_port())
+    return DepthCameraPorts(
+        point_cloud=to_cloud.point_cloud_output_port(),
+        camera_pose=sensor.body_pose_in_world_output_port(),
+        depth_image=depth_image,
+        sensor=sensor,
+        to_point_cloud=to_cloud,
+    )
+
+
+def add_depth_camera_on_frame(
+    builder: DiagramBuilder,
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    frame: Frame,
+    params: CameraParams | None = None,
+    name: str = "front_camera",
+) -> DepthCameraPorts:
+    """:func:`add_depth_camera` on a plant frame (e.g. the robot's ``front_camera`` frame).
+
+    The camera is attached to the frame's body with X_PC = the frame's fixed pose in
+    that body, so ``frame`` must follow Drake's camera convention.
+    """
+    body = frame.body()
+    parent_id = plant.GetBodyFrameIdOrThrow(body.index())
+    X_PC = frame.GetFixedPoseInBodyFrame()
+    return add_depth_camera(builder, scene_graph, parent_id, X_PC, params, name)
+
+
+def look_rotation(yaw: float, pitch_down: float) -> RotationMatrix:
+    """R_PC of a Drake-convention camera frame C looking along ``yaw``, tilted ``pitch_down``.
+
+    In a parent frame P with z_P up: the optical axis z_C = (cos p cos y, cos p sin y,
+    -sin p), x_C (image right) horizontal, y_C (image down) = z_C x x_C. For the front
+    camera in F_B: ``look_rotation(0.0, math.radians(30.0))``.
+    """
+    c_p, s_p = math.cos(pitch_down), math.sin(pitch_down)
+    z_C = np.array([c_p * math.cos(yaw), c_p * math.sin(yaw), -s_p])
+    x_C = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
+    y_C = np.cross(z_C, x_C)
+    return RotationMatrix(np.column_stack([x_C, y_C, z_C]))
+
+
+class DepthNoise(LeafSystem):
+    """Adds depth-proportional Gaussian noise to a depth image (a stereo camera's error).
+
+    @system
+    name: DepthNoise
+    input_ports:
+    - depth_image
+    output_ports:
+    - noisy_depth_image
+    @endsystem
+
+    .. math::
+
+        \\tilde z = z + \\sigma_1 z^2 \\, \\epsilon, \\qquad \\epsilon \\sim N(0, 1),
+
+    with sigma_1 the standard deviation at 1 m (m). Invalid pixels (0 or inf) stay
+    invalid; noisy depths are clipped at 0 from below. The noise is drawn from a
+    generator seeded with (seed, time in microseconds), so a frame's noise depends on
+    the seed and the time only: no state, reproducible, different from frame to frame.
+    The output is computed when evaluated, i.e. at the consumer's rate.
+    """
+
+    def __init__(self, width: int, height: int, sigma_1m: float, seed: int = 0) -> None:
+        super().__init__()
+        if not (math.isfinite(sigma_1m) and sigma_1m >= 0.0):
+            raise ValueError(f"depth_noise must be >= 0, got {sigma_1m}")
+        self._sigma = float(sigma_1m)
+        self._seed = int(seed)
+        self._depth_port = self.DeclareAbstractInputPort(
+            "depth_image", AbstractValue.Make(ImageDepth32F(width, height))
+        )
+        self._noisy_port = self.DeclareAbstractOutputPort(
+            "noisy_depth_image",
+            lambda: AbstractValue.Make(ImageDepth32F(width, height)),
+            self._calc,
+            prerequisites_of_calc={self._depth_port.ticket(), self.time_ticket()},
+        )
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        z = self._depth_port.Eval(context).data
+        rng = np.random.default_rng((self._seed, round(context.get_time() * 1e6)))
+        valid = np.isfinite(z) & (z > 0.0)
+        z_valid = np.where(valid, z, np.float32(0.0))
+        epsilon = rng.standard_normal(z.shape, np.float32)
+        noisy = z_valid + np.float32(self._sigma) * np.square(z_valid) * epsilon
+        output.get_mutable_value().mutable_data[:] = np.where(valid, np.maximum(noisy, 0.0), z)

@@ -1,0 +1,19 @@
+"""Trot locomotion for the guide dog: gait clock, stance and swing control, saturation.
+
+Modules (one system per file, the maths in pure functions):
+:mod:`.gait` (``TrotGaitScheduler``), :mod:`.controller` (``TrotController``, ``trot_step``),
+:mod:`.locomotion_controller` (the ``LocomotionController`` diagram), and the pure helpers
+:mod:`.force_distribution`, :mod:`.swing`, :mod:`.ground`, :mod:`.kinematics`.
+"""
+
+from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
+from guide_diagram.robot.locomotion.gait import GaitParams, TrotGaitScheduler
+from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
+
+__all__ = [
+    "GaitParams",
+    "LocomotionController",
+    "TrotController",
+    "TrotGaitScheduler",
+    "TrotParams",
+]

@@ -1,0 +1,136 @@
+"""Robot kinematics for the controller: base state, feet, leg Jacobians and gravity torques.
+
+A helper (not a system) that holds a reference to the plant and its own plant context,
+fills that context from the measured state vector and evaluates what the controller needs
+with pydrake's C++ kinematics. Inputs are what a real robot measures: joint positions and
+velocities, and the base pose and twist from a state estimator (here the plant's own base
+state: an ideal estimator).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
+
+from guide_diagram.robot.model import BASE_BODY, FOOT_FRAMES, FOOT_RADIUS, JOINT_NAMES
+
+
+def rotation_from_quaternion(wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a (w, x, y, z) quaternion (normalised first)."""
+    w, x, y, z = np.asarray(wxyz, float) / np.linalg.norm(wxyz)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@dataclass
+class KinematicState:
+    """Everything the controller reads from one state sample (SI units, F_W unless noted).
+
+    Attributes:
+        R_WB: base orientation.
+        p_WB: base origin position.
+        w_WB: base angular velocity.
+        v_WB: base origin velocity.
+        yaw: heading of the base x axis (rad).
+        p_WCcm: centre of mass of the robot.
+        p_WF: 4 x 3 foot sphere centres (LF RF LH RH).
+        p_WC: 4 x 3 lowest points of the foot spheres (the contact points on flat ground).
+        v_WC: 4 x 3 velocities of the shank-fixed points at p_WC.
+        J_C: 4 x 3 x 3, for each leg the columns of its three joints in the translational
+            Jacobian of the foot's lowest point (v_WC = J_C[i] qdot_leg + base terms).
+        tau_g: 12 generalized gravity forces on the leg joints (the plant's
+            CalcGravityGeneralizedForces; a controller adds -tau_g to cancel gravity).
+    """
+
+    R_WB: np.ndarray
+    p_WB: np.ndarray
+    w_WB: np.ndarray
+    v_WB: np.ndarray
+    yaw: float
+    p_WCcm: np.ndarray
+    p_WF: np.ndarray
+    p_WC: np.ndarray
+    v_WC: np.ndarray
+    J_C: np.ndarray
+    tau_g: np.ndarray
+
+
+class RobotKinematics:
+    """Evaluates :class:`KinematicState` from a plant state vector."""
+
+    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+        self._plant = plant
+        self._model = model
+        self._context = plant.CreateDefaultContext()
+        base = plant.GetBodyByName(BASE_BODY, model)
+        self._base = base
+        self._models = [model]
+        self._q_base = base.floating_positions_start()
+        self._v_base = base.floating_velocities_start_in_v()
+        self._feet = [plant.GetFrameByName(name, model) for name in FOOT_FRAMES]
+        self._v_joints = np.array(
+            [plant.GetJointByName(n, model).velocity_start() for n in JOINT_NAMES]
+        )
+        self._q_joints = np.array(
+            [plant.GetJointByName(n, model).position_start() for n in JOINT_NAMES]
+        )
+        self._nq = plant.num_positions()
+        self._world = plant.world_frame()
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    @property
+    def joint_velocity_indices(self) -> np.ndarray:
+        """Indices of the 12 leg joints (order JOINT_NAMES) in the plant's v."""
+        return self._v_joints
+
+    @property
+    def joint_position_indices(self) -> np.ndarray:
+        """Indices of the 12 leg joints (order JOINT_NAMES) in the plant's q."""
+        return self._q_joints
+
+    def compute(self, x: np.ndarray) -> KinematicState:
+        """The kinematic state at the plant state ``x`` = (q, v)."""
+        plant, ctx, world = self._plant, self._context, self._world
+        plant.SetPositionsAndVelocities(ctx, x)
+        q, v = x[: self._nq], x[self._nq :]
+        qb, vb = self._q_base, self._v_base
+        R_WB = self._base.EvalPoseInWorld(ctx).rotation().matrix()
+        p_WF = np.empty((4, 3))
+        J_all = np.empty((12, v.size))
+        for i, frame in enumerate(self._feet):
+            X_WF = frame.CalcPoseInWorld(ctx).GetAsMatrix34()  # [R_WF | p_WF], one call
+            p_WF[i] = X_WF[:, 3]
+            # the shank-fixed point at the bottom of the sphere: R_FW (0, 0, -r)
+            p_FC_F = -FOOT_RADIUS * X_WF[2, :3]
+            J_all[3 * i : 3 * i + 3] = plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, frame, p_FC_F, world, world
+            )
+        J_legs = J_all[:, self._v_joints].reshape(4, 3, 4, 3)
+        J_C = J_legs[np.arange(4), :, np.arange(4), :]  # each leg's own 3 x 3 block
+        p_WC = p_WF.copy()
+        p_WC[:, 2] -= FOOT_RADIUS
+        return KinematicState(
+            R_WB=R_WB,
+            p_WB=q[qb + 4 : qb + 7].copy(),
+            w_WB=v[vb : vb + 3].copy(),
+            v_WB=v[vb + 3 : vb + 6].copy(),
+            yaw=math.atan2(R_WB[1, 0], R_WB[0, 0]),
+            p_WCcm=plant.CalcCenterOfMassPositionInWorld(ctx, self._models),
+            p_WF=p_WF,
+            p_WC=p_WC,
+            v_WC=(J_all @ v).reshape(4, 3),
+            J_C=J_C,
+            tau_g=plant.CalcGravityGeneralizedForces(ctx)[self._v_joints],
+        )

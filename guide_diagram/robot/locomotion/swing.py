@@ -1,0 +1,120 @@
+r"""Swing legs: Raibert footholds with velocity feedback and the swing-foot trajectory.
+
+Pure functions (no Drake system), called by :mod:`guide_diagram.robot.locomotion.trot_controller`.
+
+Foothold (Raibert's heuristic with velocity feedback, horizontal components in F_W): the
+foot lands where the hip will be at touchdown, plus half the stance stride, plus a
+correction proportional to the velocity error,
+
+.. math::
+
+    p_f = p_{hip}(t_{td}) + \frac{T_{st}}{2} v + k_v (v - v_d),
+    \qquad
+    p_{hip}(t_{td}) = p_B + v_d\, t_{rem} + R_z(\psi + \omega_d t_{rem})\, r_{hip},
+
+(plus an optional offset, see below) with :math:`v` the measured and :math:`v_d` the
+commanded horizontal base velocity, both in F_W, :math:`t_{rem}` the swing time left,
+:math:`r_{hip}` the nominal foot position under the hip in F_B and :math:`\omega_d` the
+commanded yaw rate. The step is limited to
+``max_step`` from the hip. The controller adds the offset
+:math:`-\frac{h}{F_z} F_{xy}` for a sustained horizontal body force :math:`F_{xy}` (a pull on
+the handle): the support line then passes behind the CoM by the lever that balances the
+force's moment, as the centre of pressure of a body pushing against a load.
+
+Trajectory: from the lift-off point :math:`p_0` to the foothold :math:`p_f` with the
+smooth step :math:`\sigma(s) = 3 s^2 - 2 s^3` of the swing progress :math:`s`, plus a
+vertical bump :math:`16 h s^2 (1 - s)^2` of apex height :math:`h`:
+
+.. math::
+
+    p(s) = p_0 + \sigma(s) (p_f - p_0) + 16 h s^2 (1-s)^2 e_z .
+
+Both ends have zero velocity relative to the ground. The foothold height comes from the
+estimated ground (the plane through the last stance feet), a little below it
+(``touchdown_depth``) so that a foot landing late still presses into the ground.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def raibert_foothold(
+    p_WB: np.ndarray,
+    yaw: float,
+    r_hip_B: np.ndarray,
+    v_W: np.ndarray,
+    v_des_W: np.ndarray,
+    yaw_rate_des: float,
+    t_remaining: float | np.ndarray,
+    stance_duration: float,
+    k_v: float,
+    max_step: float = 0.2,
+    offset: np.ndarray | None = None,
+) -> np.ndarray:
+    """Horizontal foothold (x, y) in F_W (m) by the formula of the module docstring.
+
+    Vectorised over legs: ``r_hip_B`` may be n x 2 with ``t_remaining`` n values, and the
+    result is then n x 2.
+
+    Args:
+        p_WB: base position (at least x, y) in F_W.
+        yaw: base yaw (rad).
+        r_hip_B: nominal foot position under the hip in F_B (x, y), or n x 2.
+        v_W: measured horizontal base velocity in F_W (m/s).
+        v_des_W: commanded horizontal base velocity in F_W (m/s).
+        yaw_rate_des: commanded yaw rate (rad/s).
+        t_remaining: swing time left (s), one per leg.
+        stance_duration: T_st (s).
+        k_v: velocity feedback gain (s).
+        max_step: largest distance of the foothold from the predicted hip (m).
+        offset: extra horizontal offset (m, F_W) added to the step before the limit (the
+            controller's lean against a sustained horizontal force).
+    """
+    v_W = np.asarray(v_W, float)[:2]
+    v_des_W = np.asarray(v_des_W, float)[:2]
+    t = np.asarray(t_remaining, float)
+    a = yaw + yaw_rate_des * t
+    c, s = np.cos(a), np.sin(a)
+    r = np.asarray(r_hip_B, float)
+    rx, ry = r[..., 0], r[..., 1]
+    p_hip = np.asarray(p_WB, float)[:2] + v_des_W * t[..., None]
+    p_hip += np.stack([c * rx - s * ry, s * rx + c * ry], axis=-1)
+    # the step is the same for every leg
+    step = 0.5 * stance_duration * v_W + k_v * (v_W - v_des_W)
+    if offset is not None:
+        step = step + np.asarray(offset, float)[:2]
+    norm = math.hypot(step[0], step[1])
+    if norm > max_step:
+        step *= max_step / norm
+    return p_hip + step
+
+
+def swing_trajectory(
+    p0: np.ndarray, pf: np.ndarray, s: float | np.ndarray, duration: float, height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Swing-foot position and velocity (F_W) at swing progress ``s`` in [0, 1].
+
+    Vectorised over legs: ``p0`` and ``pf`` may be n x 3 with ``s`` n values.
+
+    Args:
+        p0: lift-off point (3, or n x 3).
+        pf: foothold (3, or n x 3).
+        s: swing progress (clipped to [0, 1]).
+        duration: swing duration (s), > 0.
+        height: apex height of the bump above the straight line (m).
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    s = np.clip(np.asarray(s, float), 0.0, 1.0)[..., None]
+    sigma = s * s * (3.0 - 2.0 * s)
+    dsigma = 6.0 * s * (1.0 - s)
+    p0 = np.asarray(p0, float)
+    d = np.asarray(pf, float) - p0
+    p = p0 + sigma * d
+    v = dsigma * d / duration
+    p[..., 2:] += 16.0 * height * s * s * (1.0 - s) ** 2
+    v[..., 2:] += 32.0 * height * s * (1.0 - s) * (1.0 - 2.0 * s) / duration
+    return p, v

@@ -1,0 +1,244 @@
+"""The guide-dog quadruped: model loading, nominal standing pose, and the plant builder.
+
+The model (``models/guide_dog.sdf``, model name ``guide_dog``) is the project's own
+primitive-shape ANYmal-class quadruped (52.1 kg, I_zz about 6.3 kg m^2; the SDF says where
+the numbers come from).  Names every other module relies on:
+
+- floating base body ``base``, frame at the torso's geometric centre (x forward, y left, z up);
+- legs in the order :data:`LEGS` = LF, RF, LH, RH; joints ``{leg}_HAA``, ``{leg}_HFE``,
+  ``{leg}_KFE`` (12 actuators, created by ``<limit><effort>``, 80 N m), links ``{leg}_HIP``,
+  ``{leg}_THIGH``, ``{leg}_SHANK``; foot sphere (radius :data:`FOOT_RADIUS`, friction 0.8) on
+  the shank with the frame ``{leg}_FOOT`` at its centre;
+- ``handle`` link welded to the torso (0.40 m) with the frame ``handle_grip`` at its grip;
+- ``front_camera`` frame on the base at (0.484, 0.018, -0.042) m, Drake camera convention
+  (+z optical axis forward and 30 deg down, +x right, +y down).
+
+The plant is discrete (1 ms by default) with SAP and point contact set explicitly (TAMSI
+ignores PD gains and is deprecated).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydrake.geometry import HalfSpace, ProximityProperties, Role, SceneGraph
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.systems.framework import DiagramBuilder
+
+MODEL_PATH: Path = Path(__file__).resolve().parent / "models" / "guide_dog.sdf"
+MODEL_NAME = "guide_dog"
+BASE_BODY = "base"
+LEGS: tuple[str, str, str, str] = ("LF", "RF", "LH", "RH")
+JOINTS_PER_LEG = ("HAA", "HFE", "KFE")
+#: Joint (and actuator) names in the order used by every 12-vector of the project.
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEGS for j in JOINTS_PER_LEG)
+FOOT_FRAMES: tuple[str, ...] = tuple(f"{leg}_FOOT" for leg in LEGS)
+HANDLE_BODY = "handle"
+HANDLE_GRIP_FRAME = "handle_grip"
+CAMERA_FRAME = "front_camera"
+
+#: Geometry of the model (m), mirrored by the SDF.
+THIGH_LENGTH = 0.285
+SHANK_LENGTH = 0.35
+FOOT_RADIUS = 0.03
+#: Hip flexion (HFE) axes in F_B, in the order of :data:`LEGS`.
+P_B_HFE: np.ndarray = np.array(
+    [[0.36, 0.188, 0.0], [0.36, -0.188, 0.0], [-0.36, 0.188, 0.0], [-0.36, -0.188, 0.0]]
+)
+#: Foot offset from the HFE axis when HAA = 0 (the knee is 0.100 m outboard).
+KNEE_OUTBOARD = 0.100
+#: Effort limit of every joint (N m).
+EFFORT_LIMIT = 80.0
+
+#: Nominal standing height of the base frame above flat ground (m).
+NOMINAL_BASE_HEIGHT = 0.55
+
+
+def _sagittal_ik(depth: float, front: bool) -> tuple[float, float]:
+    """(HFE, KFE) placing the foot centre ``depth`` straight below the HFE axis (HAA = 0).
+
+    Front legs bend the knee backwards (HFE > 0, KFE < 0), hind legs forwards, so the knees
+    point towards the body centre as on ANYmal.
+    """
+    L1, L2 = THIGH_LENGTH, SHANK_LENGTH
+    c = (depth**2 - L1**2 - L2**2) / (2 * L1 * L2)
+    if not -1.0 < c < 1.0:
+        raise ValueError(f"depth must be between {abs(L1 - L2)} and {L1 + L2} m, got {depth}")
+    knee = math.acos(c)  # magnitude of the knee bend
+    # foot in the thigh-rotated plane: x = -L1 sin(a) - L2 sin(a - knee) = 0 (front).
+    a = math.atan2(L2 * math.sin(knee), L1 + L2 * math.cos(knee))
+    return (a, -knee) if front else (-a, knee)
+
+
+def nominal_joint_positions(base_height: float = NOMINAL_BASE_HEIGHT) -> np.ndarray:
+    """The 12 standing joint angles (rad, order :data:`JOINT_NAMES`) for a base height (m).
+
+    Feet straight below the HFE axes, HAA = 0.
+    """
+    depth = base_height - FOOT_RADIUS
+    q = []
+    for leg in LEGS:
+        hfe, kfe = _sagittal_ik(depth, front=leg.endswith("F"))
+        q += [0.0, hfe, kfe]
+    return np.array(q)
+
+
+#: Nominal standing joint positions (rad), order :data:`JOINT_NAMES`.
+NOMINAL_JOINT_POSITIONS: np.ndarray = nominal_joint_positions()
+
+
+def add_guide_dog(plant: MultibodyPlant) -> ModelInstanceIndex:
+    """Parses ``models/guide_dog.sdf`` into ``plant`` (not finalized) and returns the instance.
+
+    The default state is the nominal standing pose on flat ground at the origin
+    (see :func:`set_default_standing_pose`).
+    """
+    (model,) = Parser(plant).AddModels(str(MODEL_PATH))
+    set_default_standing_pose(plant, model)
+    return model
+
+
+def set_default_standing_pose(
+    plant: MultibodyPlant,
+    model: ModelInstanceIndex,
+    x: float = 0.0,
+    y: float = 0.0,
+    yaw: float = 0.0,
+    ground_z: float = 0.0,
+    base_height: float = NOMINAL_BASE_HEIGHT,
+) -> None:
+    """Sets the plant's default state: standing at (x, y, yaw) on ground of height ground_z."""
+    base = plant.GetBodyByName(BASE_BODY, model)
+    plant.SetDefaultFloatingBaseBodyPose(
+        base, RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x, y, ground_z + base_height])
+    )
+    for name, q in zip(JOINT_NAMES, nominal_joint_positions(base_height), strict=True):
+        plant.GetJointByName(name, model).set_default_angle(q)
+
+
+def add_flat_ground(plant: MultibodyPlant, friction: float = 0.8) -> None:
+    """Registers a flat half-space z <= 0 (collision and illustration) on the world body."""
+    props = ProximityProperties()
+    props.AddProperty("material", "coulomb_friction", CoulombFriction(friction, friction))
+    X_WG = RigidTransform()
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WG, HalfSpace(), "ground", props)
+    plant.RegisterVisualGeometry(
+        plant.world_body(), X_WG, HalfSpace(), "ground_visual", np.array([0.6, 0.6, 0.55, 1.0])
+    )
+
+
+def add_plant(
+    builder: DiagramBuilder,
+    time_step: float = 1e-3,
+    terrain: Any = None,
+    finalize: bool = True,
+) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
+    """Adds the discrete SAP plant with the guide dog and the terrain to ``builder``.
+
+    Args:
+        time_step: plant period (s); 1 ms is the project's default.
+        terrain: a ``guide_diagram.world.terrain.TerrainParams`` passed to
+            ``terrain.add_terrain(plant, terrain)``; ``None`` adds a flat half-space at z = 0.
+        finalize: finalize the plant before returning.
+
+    Returns:
+        (plant, scene_graph, model instance of the guide dog)
+    """
+    if not time_step > 0:
+        raise ValueError(f"time_step must be > 0, got {time_step}")
+    config = MultibodyPlantConfig(
+        time_step=time_step, discrete_contact_approximation="sap", contact_model="point"
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    model = add_guide_dog(plant)
+    if terrain is None:
+        add_flat_ground(plant)
+    else:
+        from guide_diagram.world import terrain as terrain_module
+
+        terrain_module.add_terrain(plant, terrain)
+    if finalize:
+        plant.Finalize()
+    return plant, scene_graph, model
+
+
+def add_standing_plant(
+    builder: DiagramBuilder,
+    kp: float,
+    kd: float,
+    time_step: float = 1e-3,
+    terrain: Any = None,
+) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
+    """The plant of :func:`add_plant` held at the nominal joint angles by its own C++ PD.
+
+    Gains ``kp`` [N m/rad] and ``kd`` [N m s/rad] on every actuator (``PdControllerGains``),
+    desired state and zero feed-forward torques from constant sources: no Python per step.
+    Used for the physics-only benchmark and the standing-robot experiments.
+    """
+    from pydrake.multibody.tree import PdControllerGains
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    plant, scene_graph, model = add_plant(builder, time_step, terrain, finalize=False)
+    for name in JOINT_NAMES:
+        plant.GetJointActuatorByName(name, model).set_controller_gains(
+            PdControllerGains(p=kp, d=kd)
+        )
+    plant.Finalize()
+    n = len(JOINT_NAMES)
+    desired = builder.AddNamedSystem(
+        "standing_desired_state",
+        ConstantVectorSource(np.concatenate([NOMINAL_JOINT_POSITIONS, np.zeros(n)])),
+    )
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(model))
+    feedforward = builder.AddNamedSystem("standing_feedforward", ConstantVectorSource(np.zeros(n)))
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(model))
+    return plant, scene_graph, model
+
+
+def hide_robot_from_perception(
+    plant: MultibodyPlant, scene_graph: SceneGraph, model: ModelInstanceIndex
+) -> None:
+    """Removes the perception role from the robot's geometry.
+
+    A registered RenderEngineVtk updates every perception geometry's pose each plant step
+    (about 50 us); the depth camera only needs the terrain.  Call after ``Finalize``.
+    """
+    inspector = scene_graph.model_inspector()
+    source_id = plant.get_source_id()
+    for body_index in plant.GetBodyIndices(model):
+        frame_id = plant.GetBodyFrameIdIfExists(body_index)
+        if frame_id is None:
+            continue
+        for geometry_id in inspector.GetGeometries(frame_id, Role.kPerception):
+            scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
+
+
+@functools.cache
+def mass_and_inertia_zz() -> tuple[float, float]:
+    """(total mass in kg, yaw inertia about the CoM in kg m^2) at the nominal standing pose.
+
+    Computed from the model with a throwaway plant; sets M = diag(m, m, I_zz) of the
+    admittance (paper Sec. V).
+    """
+    plant = MultibodyPlant(0.0)
+    model = add_guide_dog(plant)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    bodies = plant.GetBodyIndices(model)
+    mass = plant.CalcTotalMass(context, [model])
+    p_WCcm = plant.CalcCenterOfMassPositionInWorld(context, [model])
+    M_WCcm_W = plant.CalcSpatialInertia(context, plant.world_frame(), bodies).Shift(p_WCcm)
+    inertia_zz = M_WCcm_W.CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
+    return float(mass), float(inertia_zz)

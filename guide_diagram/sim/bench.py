@@ -1,0 +1,103 @@
+"""Real-time factors: the full closed loop, physics alone (C++ PD) and walking alone.
+
+``rtf_full`` is the default closed loop (``study-test-2``: walking robot, depth camera and
+slope estimator, momentum observer, admittance, tank, simulated user) run from the start.
+
+``rtf_physics`` holds the robot standing with the plant's own PD controllers on the
+actuators (``PdControllerGains``, desired state from a ``ConstantVectorSource``): the same
+plant, contact model and time step as the walking runs, with no Python in the loop, so it is
+the ceiling the Python controller is measured against. ``rtf_walk`` is the trot controller
+walking at 0.5 m/s on flat ground. Both are measured in one process by :func:`run_bench`
+(simulated time over wall time of ``Simulator.AdvanceTo``, after ``Initialize``; building
+and the first-call costs are left out; optionally the best of a few alternating runs).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from guide_diagram.robot import model as robot
+from guide_diagram.robot.locomotion.trot_controller import TrotParams
+from guide_diagram.robot.walking import simulate_walk
+
+#: Joint PD gains of the standing benchmark (N m/rad, N m s/rad).
+STAND_KP = 300.0
+STAND_KD = 8.0
+
+
+def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = None) -> float:
+    """Real-time factor of the plant standing under the actuators' C++ PD controllers."""
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    builder = DiagramBuilder()
+    robot.add_standing_plant(builder, STAND_KP, STAND_KD, time_step=time_step, terrain=terrain)
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def rtf_walk(duration: float = 5.0, time_step: float = 1e-3, period: float = 0.002) -> float:
+    """Real-time factor of the trot controller (tick ``period``) walking 0.5 m/s, flat."""
+    _, summary = simulate_walk(
+        (0.5, 0.0, 0.0), duration=duration, time_step=time_step, params=TrotParams(period=period)
+    )
+    if summary["fell"]:
+        raise RuntimeError("the robot fell during the walking benchmark")
+    return float(summary["rtf"])
+
+
+#: The scenario ``rtf_full`` runs: every block of the default closed loop is in it.
+FULL_LOOP_SCENARIO = "study-test-2"
+
+
+def rtf_full(duration: float = 5.0) -> dict[str, float]:
+    """Real-time factor and peak memory of the default closed loop over ``duration`` s."""
+    import resource
+
+    from guide_diagram.sim.scenario import load_scenario
+    from guide_diagram.sim.diagram import run
+
+    _, summary = run(load_scenario(FULL_LOOP_SCENARIO), duration=duration)
+    if summary["fell"]:
+        raise RuntimeError(f"the robot fell during the {FULL_LOOP_SCENARIO} benchmark")
+    return {
+        "rtf_full": float(summary["rtf"]),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+
+
+def run_bench(
+    duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1, full: bool = True
+) -> dict[str, float]:
+    """The real-time factors measured in one run, and their ratios.
+
+    With ``repeats`` > 1 the two measurements alternate and the best of each is kept (as
+    ``timeit`` does): on a shared machine the fastest run is the one least slowed by others.
+    """
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    physics, walk, loop, rss = 0.0, 0.0, 0.0, 0.0
+    for _ in range(repeats):
+        physics = max(physics, rtf_physics(duration, time_step))
+        walk = max(walk, rtf_walk(duration, time_step))
+        if full:
+            result = rtf_full(duration)
+            loop, rss = max(loop, result["rtf_full"]), max(rss, result["peak_rss_mb"])
+    out = {
+        "rtf_physics": physics,
+        "rtf_walk": walk,
+        "walk_over_physics": walk / physics,
+        "duration": duration,
+        "time_step": time_step,
+        "repeats": repeats,
+    }
+    if full:
+        out.update(rtf_full=loop, full_over_physics=loop / physics, peak_rss_mb=rss,
+                   full_scenario=FULL_LOOP_SCENARIO)
+    return out

@@ -1,0 +1,199 @@
+"""Files of ``guide-dog study analyze``: JSON, the paper's Tables II–VII, Fig. 5 boxplots.
+
+:func:`write_analysis` writes, into ``out_dir``:
+
+* ``friedman.json`` — :func:`guide_diagram.study.stats.analyze` (DESIGN.md format; NaN as null),
+* ``descriptive.json`` — statistics and Shapiro–Wilk per test and per level,
+* ``tables.md`` — one Friedman table per metric laid out like the paper's Tables II–VII
+  (Source, Sum Sq., d.f., Mean Sq., Chi-sq, p-value, W; 4 decimals), then the Nemenyi
+  post-hoc p-values,
+* ``boxplots.png`` — like Fig. 5: one panel per factor–metric pair with p < 0.05, a box
+  per level over the subjects' level averages (red medians, red-circle outliers), and
+  brackets with ``*`` (post-hoc p < 0.05) or ``***`` (p < 0.0005). When nothing is
+  significant the figure says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from guide_diagram.study import stats as study  # noqa: E402
+
+FACTOR_TITLES = {"path": "Path", "stiffness": "Stiffness", "damping": "Damping"}
+LEVEL_NAMES = {
+    "path": study.PATH_NAMES,
+    "stiffness": ("incr. downhill", "constant", "incr. uphill"),
+    "damping": ("incr. downhill", "constant", "incr. uphill"),
+}
+METRIC_UNITS = {"interaction": "mean |f| (N)"}
+
+
+def _json_safe(obj: object) -> object:
+    """Replace NaN / inf floats by None, recursively, so the JSON is standard."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def write_json(obj: object, path: Path) -> None:
+    """Write ``obj`` as indented standard JSON (NaN -> null)."""
+    path.write_text(json.dumps(_json_safe(obj), indent=2, allow_nan=False) + "\n")
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    return "NaN" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def friedman_markdown(metric: str, entry: dict) -> str:
+    """One metric's Friedman table, rows Factor/Error/Total per factor, like Table II."""
+    lines = [
+        f"### Friedman tests on {metric.capitalize()}",
+        "",
+        "| Source | Sum Sq. | d.f. | Mean Sq. | Chi-sq | p-value | W |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for f in study.FACTORS:
+        e = entry[f]
+        star = " *" if math.isfinite(e["p"]) and e["p"] < study.SIGNIFICANCE else ""
+        lines += [
+            f"| {FACTOR_TITLES[f]}{star} | {_fmt(e['ss'])} | {e['df']} | {_fmt(e['ms'])} | "
+            f"{_fmt(e['chi2'])} | {_fmt(e['p'])} | {_fmt(e['kendall_w'])} |",
+            f"| Error | {_fmt(e['error_ss'])} | {e['error_df']} | {_fmt(e['error_ms'])} | | | |",
+            f"| Total | {_fmt(e['total_ss'])} | {e['total_df']} | | | | |",
+        ]
+    return "\n".join(lines)
+
+
+def posthoc_markdown(metric: str, entry: dict) -> str:
+    """Mean ranks and Nemenyi p-values of every level pair, per factor."""
+    lines = [
+        f"#### Post-hoc (Nemenyi) on {metric.capitalize()}",
+        "",
+        "| Factor | Mean ranks | Pair | p-value |",
+        "|---|---|---|---:|",
+    ]
+    for f in study.FACTORS:
+        ranks = ", ".join(f"{k} {v:.4f}" for k, v in entry[f]["mean_ranks"].items())
+        for pair, p in entry[f]["posthoc"].items():
+            mark = " *" if math.isfinite(p) and p < study.SIGNIFICANCE else ""
+            lines.append(f"| {FACTOR_TITLES[f]} | {ranks} | {pair} | {_fmt(p)}{mark} |")
+    return "\n".join(lines)
+
+
+def tables_markdown(result: dict, source: str = "", dropped: dict | None = None) -> str:
+    """``tables.md``: all metrics' Friedman and post-hoc tables."""
+    parts = [
+        "# Friedman tests (MATLAB `friedman` form) with Nemenyi post-hoc",
+        "",
+        f"Data: `{source}`. Each subject's values are averaged over the 3 tests at each "
+        "level of a factor (Sec. VI-C); * marks p < 0.05.",
+    ]
+    if dropped:
+        parts += ["", f"Left out ({len(dropped)} incomplete subject(s)): "
+                  + "; ".join(f"{s}: {why}" for s, why in dropped.items())]
+    for metric, entry in result.items():
+        parts += ["", friedman_markdown(metric, entry), "", posthoc_markdown(metric, entry)]
+    return "\n".join(parts) + "\n"
+
+
+def significant_pairs(result: dict) -> list[tuple[str, str]]:
+    """(metric, factor) pairs with Friedman p < 0.05, in table order."""
+    return [
+        (m, f)
+        for m, entry in result.items()
+        for f in study.FACTORS
+        if math.isfinite(entry[f]["p"]) and entry[f]["p"] < study.SIGNIFICANCE
+    ]
+
+
+def stars(p: float) -> str:
+    """``***`` for p < 0.0005, ``*`` for p < 0.05, else empty (Fig. 5 legend)."""
+    if not math.isfinite(p) or p >= study.SIGNIFICANCE:
+        return ""
+    return "***" if p < 0.0005 else "*"
+
+
+def _draw_panel(ax: plt.Axes, data: study.StudyData, metric: str, factor: str,
+                entry: dict) -> None:
+    means = study.level_means(data.values[metric], factor)
+    labels = study.level_labels(factor)
+    ax.boxplot(
+        [means[:, j] for j in range(study.N_LEVELS)],
+        medianprops={"color": "red"},
+        flierprops={"marker": "o", "markeredgecolor": "red", "markerfacecolor": "none"},
+    )
+    ax.set_xticks(
+        range(1, study.N_LEVELS + 1),
+        [f"{lab}\n{name}" for lab, name in zip(labels, LEVEL_NAMES[factor], strict=True)],
+    )
+    low, high = float(means.min()), float(means.max())
+    step = 0.08 * (high - low if high > low else 1.0)
+    level = high + step
+    spans = []
+    for pair, p in entry["posthoc"].items():
+        a, b = (labels.index(x) + 1 for x in pair.split("-"))
+        spans.append((b - a, a, b, stars(p)))
+    for _, a, b, mark in sorted(spans):  # short brackets below long ones
+        if not mark:
+            continue
+        ax.plot([a, a, b, b], [level, level + step / 3, level + step / 3, level], "k-", lw=1)
+        ax.text((a + b) / 2, level + step / 3, mark, ha="center", va="bottom")
+        level += 1.3 * step
+    ax.set_ylim(low - step, level + step)
+    ax.set_title(f"{metric.capitalize()} across {FACTOR_TITLES[factor]} (p = {entry['p']:.4f})",
+                 fontsize=9)
+    ax.set_ylabel(METRIC_UNITS.get(metric, "Likert 1-5 (level mean)"))
+
+
+def plot_boxplots(data: study.StudyData, result: dict, path: Path) -> None:
+    """``boxplots.png`` (Fig. 5), or a figure saying that no pair is significant."""
+    pairs = significant_pairs(result)
+    if not pairs:
+        fig, ax = plt.subplots(figsize=(5, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, "No factor-metric pair is significant (Friedman p < 0.05)",
+                ha="center", va="center")
+    else:
+        cols = min(3, len(pairs))
+        rows = math.ceil(len(pairs) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.6 * rows), squeeze=False)
+        for ax, (metric, factor) in zip(axes.flat, pairs, strict=False):
+            _draw_panel(ax, data, metric, factor, result[metric][factor])
+        for ax in axes.flat[len(pairs):]:
+            ax.axis("off")
+        fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_analysis(
+    csv_path: str | Path, out_dir: str | Path, drop_incomplete: bool = False
+) -> dict:
+    """Analyse the study CSV and write the four files above; return ``friedman.json``'s dict.
+
+    ``drop_incomplete`` leaves out subjects with missing tests or values instead of
+    raising (listed in ``tables.md`` and ``descriptive.json``).
+
+    Raises:
+        ValueError: for invalid data (see :func:`guide_diagram.study.stats.load_study_csv`).
+    """
+    data = study.load_study_csv(csv_path, drop_incomplete)
+    result = study.analyze_data(data)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(result, out / "friedman.json")
+    write_json(study.describe_data(data), out / "descriptive.json")
+    (out / "tables.md").write_text(tables_markdown(result, str(csv_path), data.dropped))
+    plot_boxplots(data, result, out / "boxplots.png")
+    return result

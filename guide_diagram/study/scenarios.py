@@ -1,0 +1,136 @@
+"""The nine trials of Table I as scenarios: paths on the playground and the policies.
+
+Paths (the playground slope rises along +x from x = 3 m to 28 m, plateau to 33 m, down to
+58 m; it is 5 m wide, |y| <= 2.5 m):
+
+- A0 downhill: from the plateau (x = 30 m) straight down the far slope to the flat.
+- A1 curve on the slope: 8 m up the slope at y = -1.75 m, a left half-turn of radius
+  1.75 m on the slope (across it), 8 m back down at y = +1.75 m.
+- A2 uphill: from the flat (x = 0) straight up the slope.
+
+Each ends with a 2 m final line on which the reference decelerates to rest (Sec. IV-C).
+Levels of B (stiffness) and C (damping): 0 = policy D (eq. 3), 1 = N (constant),
+2 = U (eq. 2). The user stops about 20 s into each trial for 3 s (Sec. VI-C).
+``guide_diagram/scenarios/study-test-N.yaml`` are written from this module by
+``experiments/make_study_scenarios.py`` (a test checks they agree).
+"""
+
+from __future__ import annotations
+
+import math
+
+from guide_diagram.sim.scenario import (
+    AdmittanceParams,
+    Arc,
+    HumanEvent,
+    HumanParams,
+    Line,
+    PathConfig,
+    Scenario,
+)
+from guide_diagram.study.stats import l9_design
+from guide_diagram.world.terrain import TerrainParams
+
+POLICY_OF_LEVEL = ("D", "N", "U")
+PATH_NAMES = ("downhill", "curve", "uphill")
+#: When the user stops and for how long [s] (Sec. VI-C: "about 20 seconds ... 3 seconds").
+STOP_TIME = 20.0
+STOP_DURATION = 3.0
+#: Upper bound of a trial; a run ends earlier, once the path is completed.
+TRIAL_DURATION = 90.0
+#: K_P of eq. 4 for the trials. The paper's 5 I3 assumes ANYmal's velocity tracking; with
+#: our trot controller (velocity lag about 0.25 s plus in-stride sway) the K_P = 5 loop
+#: goes unstable sideways (measured: stop-force fell at 14 s), K_P = 2 is stable. With the
+#: ideal base p_B = p_C exactly, so K_P has no effect there.
+TRIAL_KP = [2.0, 2.0, 2.0]
+
+
+def study_path(level: int) -> tuple[PathConfig, list[float]]:
+    """(path, start pose) of Path level A0, A1 or A2."""
+    if level == 0:
+        segments = [Line([30.0, 0.0], [52.0, 0.0]), Line([52.0, 0.0], [54.0, 0.0])]
+        start = [30.0, 0.0, 0.0]
+    elif level == 1:
+        r = 1.75
+        segments = [
+            Line([1.0, -r], [9.0, -r]),
+            Arc([9.0, 0.0], r, -math.pi / 2, math.pi / 2),
+            Line([9.0, r], [3.0, r]),
+            Line([3.0, r], [1.0, r]),
+        ]
+        start = [1.0, -r, 0.0]
+    elif level == 2:
+        segments = [Line([0.0, 0.0], [22.0, 0.0]), Line([22.0, 0.0], [24.0, 0.0])]
+        start = [0.0, 0.0, 0.0]
+    else:
+        raise ValueError(f"path level must be 0, 1 or 2 (got {level})")
+    return PathConfig(speed=0.5, segments=segments), start
+
+
+def study_scenario(test: int, locomotion: str = "trot") -> Scenario:
+    """Scenario of Table I's test ``test`` (1..9)."""
+    tests = {t.test: t for t in l9_design()}
+    if test not in tests:
+        raise ValueError(f"test must be one of 1..9 (got {test})")
+    t = tests[test]
+    path, start = study_path(t.path)
+    return Scenario(
+        name=f"study-test-{test}",
+        locomotion=locomotion,
+        duration=TRIAL_DURATION,
+        start_pose=start,
+        path=path,
+        admittance=AdmittanceParams(kp=list(TRIAL_KP)),
+        stiffness_policy=POLICY_OF_LEVEL[t.stiffness],
+        damping_policy=POLICY_OF_LEVEL[t.damping],
+        terrain=TerrainParams(layout="playground"),
+        slope_source="camera",
+        human=HumanParams(
+            enabled=True,
+            events=[HumanEvent(kind="stop", start=STOP_TIME, duration=STOP_DURATION)],
+        ),
+    )
+
+
+def _fmt(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
+
+def scenario_yaml(test: int) -> str:
+    """The YAML text of ``study-test-N.yaml`` (only what differs from the defaults)."""
+    sc = study_scenario(test)
+    t = {s.test: s for s in l9_design()}[test]
+    lines = [
+        f"# Table I, test {test} ({t.label}): path A{t.path} = {PATH_NAMES[t.path]}, "
+        f"stiffness B{t.stiffness} = policy {sc.stiffness_policy}, "
+        f"damping C{t.damping} = policy {sc.damping_policy}.",
+        "# Written by experiments/make_study_scenarios.py from guide_diagram/study_scenarios.py.",
+        f"name: {sc.name}",
+        f"locomotion: {sc.locomotion}",
+        f"duration: {sc.duration}",
+        f"start_pose: {_fmt(sc.start_pose)}",
+        "# K_P = 2 (not the paper's 5): see TRIAL_KP in guide_diagram/study_scenarios.py.",
+        f"admittance: {{kp: {_fmt(sc.admittance.kp)}}}",
+        "terrain: {layout: playground}",
+        "path:",
+        f"  speed: {sc.path.speed}",
+        "  segments:",
+    ]
+    for seg in sc.path.segments:
+        if isinstance(seg, Line):
+            lines.append(f"  - !Line {{start: {_fmt(seg.start)}, end: {_fmt(seg.end)}}}")
+        else:
+            lines.append(
+                f"  - !Arc {{center: {_fmt(seg.center)}, radius: {seg.radius:.6g}, "
+                f"theta_start: {seg.theta_start:.17g}, theta_end: {seg.theta_end:.17g}}}"
+            )
+    lines += [
+        f"stiffness_policy: {sc.stiffness_policy}",
+        f"damping_policy: {sc.damping_policy}",
+        "slope_source: camera",
+        "human:",
+        "  enabled: true",
+        "  events:",
+        f"  - {{kind: stop, start: {STOP_TIME}, duration: {STOP_DURATION}}}",
+    ]
+    return "\n".join(lines) + "\n"

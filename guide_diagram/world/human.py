@@ -1,0 +1,215 @@
+"""The simulated user on the handle: a planar walker who follows the pull (Sec. VI).
+
+The paper's participants are blindfolded and led through a rigid handle: they walk when
+the handle pulls and stop when told to. The model (all choices are ours; the paper gives
+no human model):
+
+.. math::
+
+    f_{arm} = R\\, \\mathrm{diag}(1, r)\\, R^T
+              \\big(K_a (p_G - p_H) + D_a (\\dot p_G - \\dot p_H)\\big)
+    \\qquad (\\text{on the user; } -f_{arm} + f_{osc} \\text{ on the robot's grip})
+
+    m_H \\ddot p_H = f_{arm} + \\frac{m_H}{\\tau} (v_{des} - \\dot p_H), \\qquad
+    v_{des} = v_{pref} \\tanh\\!\\Big(\\frac{|f_{pull}(t - \\delta)|}{F_{ref}}\\Big)
+              \\frac{f_{pull}(t - \\delta)}{|f_{pull}(t - \\delta)|},
+
+(R the handle's heading, r = ``lateral_ratio``: the arm is softer across the handle)
+with f_pull the spring part of f_arm, the tension felt in the arm, delta the reaction delay and
+v_des scaled by a hold-back factor, reversed when the user pulls back, and during a
+scripted stop v_des = (p_stop - p_H) / ``hold_time_constant`` (the user stands where the
+stop began); braced on the legs, v_des is tracked with ``stop_time_constant`` then.
+While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1)
+along the user's velocity rides on the handle force. The user starts at rest, hand at the grip.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from guide_diagram.sim.scenario import HumanParams
+
+#: Ranges [low, high] from which :func:`sample_participant` draws (uniform). The coupled
+#: user-admittance loop was swept on the ideal base: stiffer arms (> 450 N/m), longer delays
+#: (> 0.35 s) or a quicker walking response (pull_reference < 30 N, time constant < 1 s)
+#: give a sustained force oscillation of tens of newtons, so the ranges stay inside.
+PARTICIPANT_RANGES: dict[str, tuple[float, float]] = {
+    "mass": (60.0, 90.0),
+    "preferred_speed": (0.75, 1.1),
+    "arm_stiffness": (250.0, 400.0),
+    "arm_damping": (200.0, 300.0),
+    "reaction_delay": (0.2, 0.35),
+    "pull_reference": (30.0, 45.0),
+    "walk_time_constant": (1.0, 1.5),
+    "gait_frequency": (1.6, 2.0),
+    "oscillation_amplitude": (1.5, 4.5),
+}
+
+
+def sample_participant(rng: np.random.Generator, base: HumanParams | None = None) -> HumanParams:
+    """A simulated participant: ``base`` with the parameters of PARTICIPANT_RANGES drawn."""
+    base = base or HumanParams()
+    drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in PARTICIPANT_RANGES.items()}
+    return dataclasses.replace(base, **drawn)
+
+
+def walking_mode(params: HumanParams, t: float) -> tuple[bool, float]:
+    """(planted, speed factor) of the scripted behaviour at time t.
+
+    ``planted``: the user braces with the legs (stop, pull back), so v_des is tracked with
+    the short ``stop_time_constant``. The factor scales v_des: 1 when walking normally,
+    ``factor`` when holding back, 0 when stopped and ``-factor`` (times the preferred
+    speed, see :func:`desired_velocity`) when pulling back. Overlapping events: a stop
+    wins over a pull back, which wins over holding back (the strongest of each kind).
+    """
+    factor = 1.0
+    pull_back = None
+    for event in params.events:
+        if event.start <= t < event.start + event.duration:
+            if event.kind == "stop":
+                return True, 0.0
+            if event.kind == "pull_back":
+                pull_back = event.factor if pull_back is None else max(pull_back, event.factor)
+            else:
+                factor = min(factor, event.factor)
+    if pull_back is not None:
+        return True, -pull_back
+    return False, factor
+
+
+def desired_velocity(pull: np.ndarray, params: HumanParams, factor: float) -> np.ndarray:
+    """v_des for a felt pull (F_W) [m/s]."""
+    magnitude = math.hypot(pull[0], pull[1])
+    if magnitude < 1e-9:
+        return np.zeros(2)
+    if factor < 0.0:  # pulling back: step back against the pull at a set speed
+        return factor * params.preferred_speed * pull / magnitude
+    speed = factor * params.preferred_speed * math.tanh(magnitude / params.pull_reference)
+    return speed * pull / magnitude
+
+
+def arm_force(
+    stretch: np.ndarray, rate: np.ndarray, handle_yaw: float, params: HumanParams
+) -> np.ndarray:
+    """Force of the arm on the user's hand for a stretch p_G - p_H and its rate (F_W) [N].
+
+    The impedance is K along the handle (the heading of the rigid handle, which the hand
+    feels) and ``lateral_ratio`` K across it (the arm swings sideways more easily); the
+    same for the damping.
+    """
+    c, s = math.cos(handle_yaw), math.sin(handle_yaw)
+    along = c * stretch[0] + s * stretch[1]
+    across = -s * stretch[0] + c * stretch[1]
+    along_rate = c * rate[0] + s * rate[1]
+    across_rate = -s * rate[0] + c * rate[1]
+    f_along = params.arm_stiffness * along + params.arm_damping * along_rate
+    f_across = params.lateral_ratio * (
+        params.arm_stiffness * across + params.arm_damping * across_rate
+    )
+    return np.array([c * f_along - s * f_across, s * f_along + c * f_across])
+
+
+def force_on_robot(
+    grip_state: np.ndarray, human_state: np.ndarray, params: HumanParams, t: float
+) -> np.ndarray:
+    """Planar force the hand exerts on the grip (F_W, z component 0) [N]."""
+    p_G, v_G = grip_state[:2], grip_state[2:4]
+    p_H, v_H = human_state[:2], human_state[2:4]
+    f = -arm_force(p_G - p_H, v_G - v_H, grip_state[4], params)
+    speed = math.hypot(v_H[0], v_H[1])
+    if speed > 0.05 and params.oscillation_amplitude > 0:
+        gain = params.oscillation_amplitude * min(speed / params.preferred_speed, 1.0)
+        f = f + gain * math.sin(2.0 * math.pi * params.gait_frequency * t) * v_H / speed
+    return np.array([f[0], f[1], 0.0])
+
+
+class HumanModel(LeafSystem):
+    """The user: walker state, arm spring-damper on the grip, delayed reaction to the pull.
+
+    .. pydrake_system::
+
+        name: HumanModel
+        input_ports:
+        - grip_state
+        output_ports:
+        - force
+        - human_state
+
+    ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W (yaw: the handle's heading).
+    ``force`` is the force of the hand on the grip in F_W (3, z = 0), computed at each
+    update from the grip state and the new walker state and held for one period (a
+    zero-order hold at 200 Hz: cheap, and with the arm damping over the robot's mass,
+    D dt / m = 0.02, far from any sampling instability); ``human_state`` = (x, y, v_x, v_y)
+    of the hand. Discrete at ``params.period`` (semi-implicit Euler), with the felt pull
+    kept in a ring buffer of reaction_delay / period samples (state, so runs are
+    deterministic and restartable).
+    """
+
+    def __init__(self, params: HumanParams, initial_position: ArrayLike) -> None:
+        super().__init__()
+        params.validate()
+        self._params = params
+        self._dt = params.period
+        self._delay_samples = int(round(params.reaction_delay / params.period))
+        p0 = np.asarray(initial_position, dtype=float)[:2]
+        self._grip_port = self.DeclareVectorInputPort("grip_state", 5)
+        self._walker_index = self.DeclareDiscreteState(BasicVector([p0[0], p0[1], 0.0, 0.0]))
+        # Ring buffer of the felt pull (2 per sample) followed by the write index.
+        self._buffer_index = self.DeclareDiscreteState(2 * self._delay_samples + 1)
+        # Where a stopped user stands (x, y) and whether a stop is under way (0 / 1).
+        self._anchor_index = self.DeclareDiscreteState(3)
+        # The force on the grip, computed at each update and held until the next.
+        self._force_index = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+        self.DeclareStateOutputPort("force", self._force_index)
+        self.DeclareStateOutputPort("human_state", self._walker_index)
+
+    def _update(self, context: Context, state: DiscreteValues) -> None:
+        p = self._params
+        t = context.get_time()
+        grip = self._grip_port.Eval(context)
+        walker = context.get_discrete_state(self._walker_index).get_value()
+        p_H, v_H = walker[:2], walker[2:4]
+        stretch = grip[:2] - p_H
+        pull_now = arm_force(stretch, np.zeros(2), grip[4], p)
+        f_arm = arm_force(stretch, grip[2:4] - v_H, grip[4], p)
+
+        n = self._delay_samples
+        if n > 0:
+            buffer = context.get_discrete_state(self._buffer_index).get_value().copy()
+            k = int(buffer[-1])
+            felt = buffer[2 * k: 2 * k + 2].copy()  # zeros until the buffer has filled
+            buffer[2 * k: 2 * k + 2] = pull_now
+            buffer[-1] = (k + 1) % n
+            state.get_mutable_vector(self._buffer_index).SetFromVector(buffer)
+        else:
+            felt = pull_now
+
+        planted, factor = walking_mode(p, t)
+        anchor = context.get_discrete_state(self._anchor_index).get_value()
+        if planted and factor == 0.0:
+            # Stopped: stand where the stop began (the feet hold the user there).
+            if anchor[2] < 0.5:
+                anchor = np.array([p_H[0], p_H[1], 1.0])
+                state.get_mutable_vector(self._anchor_index).SetFromVector(anchor)
+            v_des = (anchor[:2] - p_H) / p.hold_time_constant
+        else:
+            if anchor[2] > 0.5:
+                state.get_mutable_vector(self._anchor_index).SetAtIndex(2, 0.0)
+            v_des = desired_velocity(felt, p, factor)
+        tau = p.stop_time_constant if planted else p.walk_time_constant
+        a = f_arm / p.mass + (v_des - v_H) / tau
+        v_next = v_H + self._dt * a
+        p_next = p_H + self._dt * v_next
+        state.get_mutable_vector(self._walker_index).SetFromVector(
+            [p_next[0], p_next[1], v_next[0], v_next[1]]
+        )
+        state.get_mutable_vector(self._force_index).SetFromVector(
+            force_on_robot(grip, np.array([p_next[0], p_next[1], v_next[0], v_next[1]]), p,
+                           t + self._dt)
+        )
