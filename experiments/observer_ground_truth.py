@@ -33,7 +33,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from guide_diagram.robot import model as robot
-from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.estimation.momentum_observer import (
     MomentumObserver,

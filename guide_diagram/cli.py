@@ -9,8 +9,8 @@ from pathlib import Path
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from guide_diagram.sim.scenario import load_scenario
     from guide_diagram.sim.diagram import run
+    from guide_diagram.sim.scenario import load_scenario
 
     overrides = []
     if args.seed is not None:

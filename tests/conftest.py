@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from guide_diagram.sim.scenario import AdmittanceParams, TankParams
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.control.tank import TankParams
 
 MASS = 52.1
 INERTIA_ZZ = 6.26

@@ -18,7 +18,7 @@ from guide_diagram.control.admittance import (
     storage,
     velocity_command,
 )
-from guide_diagram.sim.scenario import AdmittanceParams
+from guide_diagram.control.admittance import AdmittanceParams
 
 DT = 0.01
 INPUTS = {

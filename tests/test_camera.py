@@ -54,14 +54,16 @@ def _robot_camera_pose(terrain, x, y, yaw, height=0.5):
 
 
 def test_params_validation():
-    with pytest.raises(ValueError, match="width must be a positive int"):
-        CameraParams(width=0).validate()
-    with pytest.raises(ValueError, match=r"fov_y must be in \(0, pi\)"):
-        CameraParams(fov_y=4.0).validate()
-    with pytest.raises(ValueError, match="far must be > near"):
-        CameraParams(near=1.0, far=0.5).validate()
-    with pytest.raises(ValueError, match="period must be > 0"):
-        CameraParams(period=0.0).validate()
+    with pytest.raises(ValueError, match=r"camera\.width must be >= 1"):
+        CameraParams(width=0)
+    with pytest.raises(ValueError, match=r"camera\.width must be an integer"):
+        CameraParams(width=2.5)
+    with pytest.raises(ValueError, match=r"camera\.fov_y must be in \(0, pi\)"):
+        CameraParams(fov_y=4.0)
+    with pytest.raises(ValueError, match=r"camera\.far must be > camera\.near"):
+        CameraParams(near=1.0, far=0.5)
+    with pytest.raises(ValueError, match=r"camera\.period must be a finite number > 0"):
+        CameraParams(period=0.0)
 
 
 def test_look_rotation_is_drake_camera_convention():
@@ -304,7 +306,7 @@ def test_depth_noise_statistics_and_reproducibility():
     assert not np.array_equal(z0, z1)  # a new frame, new noise
     context.SetTime(0.0)
     np.testing.assert_array_equal(depths(), z0)  # a function of (seed, time)
-    with pytest.raises(ValueError, match="depth_noise must be >= 0"):
+    with pytest.raises(ValueError, match=r"camera\.depth_noise must be a finite number >= 0"):
         CameraParams(depth_noise=-0.1).validate()
 
 

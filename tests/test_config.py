@@ -7,20 +7,14 @@ import re
 
 import pytest
 
-from guide_diagram.sim.scenario import (
-    AdmittanceParams,
-    Arc,
-    Line,
-    ObserverParams,
-    PathConfig,
-    PolicyParams,
-    Scenario,
-    ScriptedWrenchConfig,
-    SlopePoint,
-    TankParams,
-    builtin_scenarios,
-    load_scenario,
-)
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.control.path_config import Arc, Line, PathConfig
+from guide_diagram.estimation.momentum_observer import ObserverParams
+from guide_diagram.control.policies import PolicyParams
+from guide_diagram.sim.scenario import Scenario, builtin_scenarios, load_scenario
+from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
+from guide_diagram.world.slope_profile import SlopePoint
+from guide_diagram.control.tank import TankParams
 
 # --------------------------------------------------------------------------- defaults
 
@@ -121,10 +115,11 @@ def raises_naming(field: str, call) -> None:
 
 
 def test_alpha3_must_be_below_alpha0():
+    # An invalid object cannot be built: validation runs in __post_init__.
     with pytest.raises(ValueError, match=r"policy\.alpha3 must be < policy\.alpha0"):
-        PolicyParams(alpha0=1.0, alpha3=1.0).validate()
+        PolicyParams(alpha0=1.0, alpha3=1.0)
     with pytest.raises(ValueError, match=r"alpha3 must be < .*alpha0"):
-        PolicyParams(alpha0=0.4, alpha3=0.5).validate()
+        PolicyParams(alpha0=0.4, alpha3=0.5)
     PolicyParams(alpha0=0.6, alpha3=0.5).validate()
 
 
@@ -150,14 +145,14 @@ def test_admittance_gains_and_masses_positive(name, value):
 
 @pytest.mark.parametrize("kp", [[5.0, 5.0], [5.0, 5.0, 5.0, 5.0], []])
 def test_kp_length(kp):
-    raises_naming("admittance.kp", AdmittanceParams(kp=kp).validate)
+    raises_naming("admittance.kp", lambda: AdmittanceParams(kp=kp))
 
 
 @pytest.mark.parametrize("i", [0, 1, 2])
 def test_kp_entries_positive(i):
     kp = [5.0, 5.0, 5.0]
     kp[i] = 0.0
-    raises_naming(f"admittance.kp[{i}]", AdmittanceParams(kp=kp).validate)
+    raises_naming(f"admittance.kp[{i}]", lambda: AdmittanceParams(kp=kp))
 
 
 @pytest.mark.parametrize(
@@ -166,13 +161,13 @@ def test_kp_entries_positive(i):
 )
 def test_tank_order(e_min, e_init, e_max):
     with pytest.raises(ValueError, match=r"tank.*e_min < e_init <= e_max"):
-        TankParams(e_min=e_min, e_init=e_init, e_max=e_max).validate()
+        TankParams(e_min=e_min, e_init=e_init, e_max=e_max)
 
 
 def test_tank_bounds_edge_cases():
     TankParams(e_min=0.1, e_init=3.0, e_max=3.0).validate()  # e_init == e_max is allowed
     TankParams(e_min=0.0, e_init=0.5, e_max=3.0).validate()
-    raises_naming("tank.e_min", TankParams(e_min=-0.1).validate)
+    raises_naming("tank.e_min", lambda: TankParams(e_min=-0.1))
     for name in ("e_min", "e_init", "e_max"):
         t = TankParams()
         setattr(t, name, math.nan)
@@ -181,21 +176,21 @@ def test_tank_bounds_edge_cases():
 
 def test_observer_rules():
     for alpha in (-0.1, 1.0, 1.5, math.nan):
-        raises_naming("observer.filter_alpha", ObserverParams(filter_alpha=alpha).validate)
+        raises_naming("observer.filter_alpha", lambda: ObserverParams(filter_alpha=alpha))
     ObserverParams(filter_alpha=0.0).validate()
-    raises_naming("observer.gain", ObserverParams(gain=0.0).validate)
-    raises_naming("observer.filter_period", ObserverParams(filter_period=-0.01).validate)
-    raises_naming("observer.period", ObserverParams(period=0.0).validate)
+    raises_naming("observer.gain", lambda: ObserverParams(gain=0.0))
+    raises_naming("observer.filter_period", lambda: ObserverParams(filter_period=-0.01))
+    raises_naming("observer.period", lambda: ObserverParams(period=0.0))
 
 
 def test_path_rules():
     for speed in (0.0, -0.5, math.nan):
-        raises_naming("path.speed", PathConfig(speed=speed).validate)
-    raises_naming("path.segments", PathConfig(segments=[]).validate)
-    raises_naming("path.segments[0]", PathConfig(segments=[Line([0.0], [1.0, 0.0])]).validate)
+        raises_naming("path.speed", lambda: PathConfig(speed=speed))
+    raises_naming("path.segments", lambda: PathConfig(segments=[]))
+    raises_naming("path.segments[0]", lambda: PathConfig(segments=[Line([0.0], [1.0, 0.0])]))
     raises_naming(
         "path.segments[1]",
-        PathConfig(segments=[Line([0, 0], [1, 0]), Arc(center=[1.0, 1.0, 0.0])]).validate,
+        lambda: PathConfig(segments=[Line([0, 0], [1, 0]), Arc(center=[1.0, 1.0, 0.0])]),
     )
 
 
@@ -209,43 +204,41 @@ def test_path_rules():
 )
 def test_path_geometry_is_validated_with_the_config(segments, rule):
     with pytest.raises(ValueError, match=rf"^path: .*{rule}"):
-        PathConfig(segments=segments).validate()
+        PathConfig(segments=segments)
     with pytest.raises(ValueError, match="path: "):
-        Scenario(path=PathConfig(segments=segments)).validate()
+        Scenario(path=PathConfig(segments=segments))
 
 
 def test_scripted_wrench_rules():
-    raises_naming("scripted_wrench.start", ScriptedWrenchConfig(start=-1.0).validate)
-    raises_naming("scripted_wrench.end", ScriptedWrenchConfig(start=5.0, end=5.0).validate)
-    raises_naming("scripted_wrench.wrench_B", ScriptedWrenchConfig(wrench_B=[1.0, 2.0]).validate)
+    raises_naming("scripted_wrench.start", lambda: ScriptedWrenchConfig(start=-1.0))
+    raises_naming("scripted_wrench.end", lambda: ScriptedWrenchConfig(start=5.0, end=5.0))
+    raises_naming("scripted_wrench.wrench_B", lambda: ScriptedWrenchConfig(wrench_B=[1.0, 2.0]))
 
 
 @pytest.mark.parametrize(
     "field, changes",
     [
-        ("locomotion", {"locomotion": "walk"}),
-        ("slope_source", {"slope_source": "lidar"}),
-        ("stiffness_policy", {"stiffness_policy": "up"}),
-        ("damping_policy", {"damping_policy": "n"}),
-        ("duration", {"duration": 0.0}),
-        ("duration", {"duration": -3.0}),
-        ("control_period", {"control_period": 0.0}),
-        ("seed", {"seed": -1}),
-        ("start_pose", {"start_pose": [0.0, 0.0]}),
-        ("slope_profile", {"slope_source": "profile", "slope_profile": []}),
-        ("slope_profile", {"slope_profile": [SlopePoint(1.0, 0.0), SlopePoint(1.0, 0.1)]}),
-        ("policy.alpha3", {"policy": PolicyParams(alpha3=2.0)}),
-        ("admittance.kp", {"admittance": AdmittanceParams(kp=[1.0])}),
-        ("tank", {"tank": TankParams(e_init=0.05)}),
-        ("observer.filter_alpha", {"observer": ObserverParams(filter_alpha=1.0)}),
-        ("path.speed", {"path": PathConfig(speed=0.0)}),
-        ("scripted_wrench[1].end",
-         {"scripted_wrench": [ScriptedWrenchConfig(), ScriptedWrenchConfig(3.0, 2.0)]}),
+        ("locomotion", lambda: {"locomotion": "walk"}),
+        ("slope_source", lambda: {"slope_source": "lidar"}),
+        ("stiffness_policy", lambda: {"stiffness_policy": "up"}),
+        ("damping_policy", lambda: {"damping_policy": "n"}),
+        ("duration", lambda: {"duration": 0.0}),
+        ("duration", lambda: {"duration": -3.0}),
+        ("control_period", lambda: {"control_period": 0.0}),
+        ("seed", lambda: {"seed": -1}),
+        ("start_pose", lambda: {"start_pose": [0.0, 0.0]}),
+        ("slope_profile", lambda: {"slope_source": "profile", "slope_profile": []}),
+        ("slope_profile", lambda: {"slope_profile": [SlopePoint(1.0, 0.0), SlopePoint(1.0, 0.1)]}),
+        ("policy.alpha3", lambda: {"policy": PolicyParams(alpha3=2.0)}),
+        ("admittance.kp", lambda: {"admittance": AdmittanceParams(kp=[1.0])}),
+        ("tank", lambda: {"tank": TankParams(e_init=0.05)}),
+        ("observer.filter_alpha", lambda: {"observer": ObserverParams(filter_alpha=1.0)}),
+        ("path.speed", lambda: {"path": PathConfig(speed=0.0)}),
+        ("scripted_wrench.end", lambda: {"scripted_wrench": [ScriptedWrenchConfig(), ScriptedWrenchConfig(3.0, 2.0)]}),
     ],
 )
 def test_scenario_rules(field, changes):
-    scenario = Scenario(**changes)
-    raises_naming(field, scenario.validate)
+    raises_naming(field, lambda: Scenario(**changes()).validate())
 
 
 # --------------------------------------------------------------------------- YAML loading

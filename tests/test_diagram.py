@@ -16,7 +16,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, InputPortIndex
 
 import guide_diagram.sim.diagram as diagram_module
-from guide_diagram.sim.scenario import Scenario, TankParams, load_scenario
+from guide_diagram.sim.scenario import Scenario, load_scenario
+from guide_diagram.control.tank import TankParams
 from guide_diagram.sim.diagram import LOG_PERIOD, build_guide_diagram, run
 
 #: DESIGN.md's log.npz keys: N x 3 and N.
@@ -195,7 +196,7 @@ def no_simulation(monkeypatch):
         ("human: {events: [{kind: stop, start: 20.0, duration: -3.0}]}\n",
          r"human.events\[0\].duration", "> 0"),
         ("human: {events: [{kind: sit}]}\n", r"human.events\[0\].kind", "must be one of"),
-        ("human: {reaction_delay: -0.1}\n", "human.reaction_delay", ">= 0"),
+        ("human: {reaction_delay: -0.1}\n", "human.reaction_delay", "in [0, 2]"),
         ("tank: {e_min: 1.0, e_init: 0.5}\n", "tank", "e_min < e_init"),
         ("walk_command: [0.5, 0.0, 0.0]\nlocomotion: ideal\n", "walk_command",
          "needs locomotion: trot"),
@@ -214,7 +215,8 @@ def test_bad_scenario_file_fails_before_simulating(tmp_path, no_simulation, text
 
 def test_invalid_scenario_object_fails_in_the_builder(no_simulation):
     """A Scenario edited in Python (no file) is validated by build_guide_diagram / run."""
-    bad = Scenario(locomotion="ideal", slope_source="profile", tank=TankParams(e_init=9.0))
+    bad = Scenario(locomotion="ideal", slope_source="profile")
+    bad.tank.e_init = 9.0  # edited after construction: the builder validates again
     with pytest.raises(ValueError, match=r"tank must satisfy e_min < e_init <= e_max"):
         run(bad, duration=1.0)
     with pytest.raises(ValueError, match="duration must be > 0"):

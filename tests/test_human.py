@@ -19,7 +19,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.sim.scenario import HumanEvent, HumanParams, load_scenario
+from guide_diagram.world.human import HumanEvent, HumanParams
+from guide_diagram.sim.scenario import load_scenario
 from guide_diagram.sim.diagram import run
 from guide_diagram.world.human import (
     PARTICIPANT_RANGES,
@@ -436,15 +437,26 @@ def test_participant_ranges_are_inside_the_validation_rules():
         ({"oscillation_amplitude": -1.0}, "human.oscillation_amplitude"),
         ({"lateral_ratio": 0.0}, "human.lateral_ratio"),
         ({"lateral_ratio": 1.5}, "human.lateral_ratio"),
-        ({"events": [HumanEvent(), HumanEvent(kind="jump")]}, r"human.events\[1\].kind"),
-        ({"events": [HumanEvent(start=-1.0)]}, r"human.events\[0\].start"),
-        ({"events": [HumanEvent(duration=0.0)]}, r"human.events\[0\].duration"),
-        ({"events": [HumanEvent(factor=1.5)]}, r"human.events\[0\].factor"),
+        ({"events": [{}, {"kind": "jump"}]}, r"human.events\[1\].kind"),
+        ({"events": [{"start": -1.0}]}, r"human.events\[0\].start"),
+        ({"events": [{"duration": 0.0}]}, r"human.events\[0\].duration"),
+        ({"events": [{"factor": 1.5}]}, r"human.events\[0\].factor"),
     ],
 )
 def test_validation_names_the_field(changes, field):
+    """Built in Python, an invalid value is refused at construction; mutated afterwards,
+    ``validate`` (what Scenario.validate calls) names the field with its index."""
+    events = changes.pop("events", None)
+    if events is None:
+        with pytest.raises(ValueError, match=field):
+            HumanParams(**changes)
+        return
+    params = HumanParams(events=[HumanEvent() for _ in events])
+    for event, values in zip(params.events, events, strict=True):
+        for key, value in values.items():
+            setattr(event, key, value)
     with pytest.raises(ValueError, match=field):
-        HumanParams(**changes).validate()
+        params.validate()
 
 
 @pytest.mark.parametrize(

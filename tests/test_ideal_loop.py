@@ -24,7 +24,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.admittance import VariableAdmittance
-from guide_diagram.sim.scenario import ScriptedWrenchConfig, SlopePoint, load_scenario
+from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
+from guide_diagram.world.slope_profile import SlopePoint
+from guide_diagram.sim.scenario import load_scenario
 from guide_diagram.sim.diagram import build_guide_diagram, run, simulate
 from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.estimation.low_pass import DiscreteLowPass
@@ -330,8 +332,12 @@ def test_scripted_wrench_sums_active_events_start_inclusive_end_exclusive():
         np.testing.assert_array_equal(scripted_wrench_at(events, t), want)
         context.SetTime(t)
         np.testing.assert_array_equal(system.GetOutputPort("wrench").Eval(context), want)
-    with pytest.raises(ValueError, match=r"scripted_wrench\[0\]\.end"):
+    with pytest.raises(ValueError, match=r"scripted_wrench\.end"):
         ScriptedWrench([ScriptedWrenchConfig(start=2.0, end=1.0)])
+    event = ScriptedWrenchConfig(start=2.0)
+    event.end = 1.0  # edited after construction: the system validates again
+    with pytest.raises(ValueError, match=r"scripted_wrench\[0\]\.end"):
+        ScriptedWrench([event])
 
 
 def test_slope_profile_interpolates_and_holds():

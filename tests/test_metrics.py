@@ -8,15 +8,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from guide_diagram.sim.scenario import (
-    AdmittanceParams,
-    HumanEvent,
-    HumanParams,
-    Line,
-    PathConfig,
-    Scenario,
-    ScriptedWrenchConfig,
-)
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.world.human import HumanEvent, HumanParams
+from guide_diagram.control.path_config import Line, PathConfig
+from guide_diagram.sim.scenario import Scenario
+from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
 from guide_diagram.sim.diagram import COMPLETION_TOLERANCE
 from guide_diagram.evaluation.metrics import (
     along_path_offset,

@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.momentum_observer import (
     LEGS,
     MomentumObserver,
@@ -209,14 +209,16 @@ def test_linear_model_and_paper_bandwidth():
 @pytest.mark.parametrize(
     "kwargs, field",
     [
-        ({"params": ObserverParams(gain=-1.0)}, "gain"),
+        ({"params": {"gain": -1.0}}, "gain"),
         ({"period": 0.0}, "period"),
-        ({"params": ObserverParams(gain=2000.0)}, "gain * period"),
+        ({"params": {"gain": 2000.0}}, "gain * period"),
         ({"foot_contact_offset": -0.1}, "foot_contact_offset"),
     ],
 )
 def test_bad_parameters_raise(kwargs, field):
     with pytest.raises(ValueError, match=re.escape(field)):
+        if "params" in kwargs:
+            kwargs = {**kwargs, "params": ObserverParams(**kwargs["params"])}
         MomentumObserver(build_plant(), **kwargs)
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from guide_diagram.sim.scenario import PolicyParams
+from guide_diagram.control.policies import PolicyParams
 from guide_diagram.control.policies import SlopeScheduler, scaling_factor
 
 PHI = np.linspace(-0.6, 0.6, 241)  # rad, both signs, includes 0

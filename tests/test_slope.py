@@ -163,22 +163,27 @@ def test_slope_from_normal_makes_normal_upward():
 @pytest.mark.parametrize(
     "field, value, rule",
     [
-        ("downsample", 0, "downsample must be >= 1"),
-        ("downsample", 2.5, "downsample must be an int"),
-        ("inlier_threshold", 0.0, "inlier_threshold must be > 0"),
-        ("deadband", -0.1, r"deadband must be in \[0, pi/2\)"),
-        ("ransac_n", 2, "ransac_n must be >= 3"),
-        ("iterations", 0, "iterations must be >= 1"),
-        ("seed", -1, "seed must be >= 0"),
-        ("min_points", 2, "min_points must be >= ransac_n"),
-        ("max_tilt", 0.0, r"max_tilt must be in \(0, pi/2\]"),
+        ("downsample", 0, r"slope\.downsample must be >= 1"),
+        ("downsample", 2.5, r"slope\.downsample must be an integer"),
+        ("inlier_threshold", 0.0, r"slope\.inlier_threshold must be a finite number > 0"),
+        ("deadband", -0.1, r"slope\.deadband must be in \[0, pi/2\)"),
+        ("ransac_n", 2, r"slope\.ransac_n must be >= 3"),
+        ("iterations", 0, r"slope\.iterations must be >= 1"),
+        ("seed", -1, r"slope\.seed must be >= 0"),
+        ("seed", 99999999999, r"slope\.seed must be <= 2147483647"),
+        ("min_points", 2, r"slope\.min_points must be >= slope\.ransac_n"),
+        ("max_tilt", 0.0, r"slope\.max_tilt must be in \(0, pi/2\]"),
     ],
 )
 def test_params_validation(field, value, rule):
     with pytest.raises(ValueError, match=rule):
-        SlopeParams(**{field: value}).validate()
+        SlopeParams(**{field: value})
+    params = SlopeParams()  # mutated after construction: validate() catches it
+    setattr(params, field, value)
     with pytest.raises(ValueError, match=rule):
-        SlopeEstimator(SlopeParams(**{field: value}))
+        params.validate()
+    with pytest.raises(ValueError, match=rule):
+        SlopeEstimator(params)
 
 
 def test_estimator_rejects_bad_period():
@@ -296,5 +301,7 @@ def test_wall_in_view_gives_no_estimate():
 
 
 def test_invalid_params_raise_in_the_pure_function():
+    params = SlopeParams()
+    params.downsample = 0
     with pytest.raises(ValueError, match="downsample must be >= 1"):
-        estimate_slope(np.zeros((100, 3)), RigidTransform(), 0.0, SlopeParams(downsample=0))
+        estimate_slope(np.zeros((100, 3)), RigidTransform(), 0.0, params)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from guide_diagram.world import terrain
-from guide_diagram.sim.scenario import SCENARIO_DIR, Arc, Line, Scenario, load_scenario
+from guide_diagram.sim.scenario import SCENARIO_DIR, Scenario, load_scenario
+from guide_diagram.control.path_config import Arc, Line
 from guide_diagram.study.stats import l9_design
 from guide_diagram.study.scenarios import (
     POLICY_OF_LEVEL,

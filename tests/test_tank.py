@@ -8,7 +8,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.sim.scenario import AdmittanceParams, TankParams
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.control.tank import TankParams
 from guide_diagram.control.tank import EnergyTank, tank_step
 
 K_N = 40.0

@@ -133,22 +133,25 @@ def test_flat_layout_reads_zero_everywhere():
 @pytest.mark.parametrize(
     "field, value, rule",
     [
-        ("layout", "hills", "layout must be one of"),
-        ("slope_length", 0.0, "slope_length must be > 0"),
-        ("slope_width", -1.0, "slope_width must be > 0"),
-        ("friction", 0.0, "friction must be > 0"),
-        ("max_angle_deg", 0.0, r"max_angle_deg must be in \(0, 30\]"),
-        ("max_angle_deg", 45.0, r"max_angle_deg must be in \(0, 30\]"),
-        ("transition_length", -0.1, "transition_length must be >= 0"),
-        ("transition_length", 12.5, "transition_length must be < slope_length / 2"),
-        ("plateau_length", -1.0, "plateau_length must be >= 0"),
-        ("transition_steps", 0, "transition_steps must be >= 1"),
-        ("transition_steps", 2.5, "transition_steps must be an int"),
-        ("slope_start_x", float("nan"), "slope_start_x must be a finite number"),
+        ("layout", "hills", r"terrain\.layout must be one of"),
+        ("slope_length", 0.0, r"terrain\.slope_length must be a finite number > 0"),
+        ("slope_width", -1.0, r"terrain\.slope_width must be a finite number > 0"),
+        ("friction", 0.0, r"terrain\.friction must be a finite number > 0"),
+        ("max_angle_deg", 0.0, r"terrain\.max_angle_deg must be in \(0, 30\]"),
+        ("max_angle_deg", 45.0, r"terrain\.max_angle_deg must be in \(0, 30\]"),
+        ("transition_length", -0.1, r"terrain\.transition_length must be a finite number >= 0"),
+        ("transition_length", 12.5, r"terrain\.transition_length must be < terrain\.slope_len"),
+        ("plateau_length", -1.0, r"terrain\.plateau_length must be a finite number >= 0"),
+        ("transition_steps", 0, r"terrain\.transition_steps must be >= 1"),
+        ("transition_steps", 2.5, r"terrain\.transition_steps must be an integer"),
+        ("slope_start_x", float("nan"), r"terrain\.slope_start_x must be a finite number"),
     ],
 )
 def test_validation_errors(field, value, rule):
-    params = TerrainParams(**{field: value})
+    with pytest.raises(ValueError, match=rule):
+        TerrainParams(**{field: value})
+    params = TerrainParams()  # mutated after construction: validate() catches it
+    setattr(params, field, value)
     with pytest.raises(ValueError, match=rule):
         params.validate()
     with pytest.raises(ValueError, match=rule):
@@ -206,7 +209,7 @@ def test_loads_from_yaml():
         schema=TerrainParams, data="layout: flat\nmax_angle_deg: 5.0\ntransition_steps: 4\n"
     )
     assert params == TerrainParams(layout="flat", max_angle_deg=5.0, transition_steps=4)
-    assert params.validate() is params
+    params.validate()
 
 
 def test_slope_sections():

@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.optimize import brentq
 
-from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.momentum_observer import ObserverParams
 
 #: Values the paper states (Sec. V) [Hz, s, Hz].
 PAPER_OBSERVER_BANDWIDTH_HZ = 0.8

@@ -112,7 +112,7 @@ from guide_diagram.analysis.sweep import (
     simulate_sweep,
     sweep_response,
 )
-from guide_diagram.sim.scenario import ObserverParams
+from guide_diagram.estimation.momentum_observer import ObserverParams
 
 # ---------------------------------------------------------------------------------------
 # The report: estimator.json and bode.png.

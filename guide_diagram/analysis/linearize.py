@@ -29,8 +29,8 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import ConstantVectorSource, LinearSystem
 
 from guide_diagram.analysis.chain import minus_3db_frequency
-from guide_diagram.sim.scenario import ObserverParams
 from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.estimation.momentum_observer import ObserverParams
 
 # ---------------------------------------------------------------------------------------
 # Linearisation of Drake systems by central differences of their discrete update.

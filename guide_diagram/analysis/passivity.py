@@ -121,7 +121,7 @@ from pathlib import Path
 
 import numpy as np
 
-from guide_diagram.sim.scenario import AdmittanceParams
+from guide_diagram.control.admittance import AdmittanceParams
 from guide_diagram.control.path import wrap_angle
 
 #: Keys log.npz must hold for the analysis.

@@ -19,8 +19,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from scipy.optimize import brentq
 
 from guide_diagram.analysis.chain import HALF_POWER_GAIN
-from guide_diagram.sim.scenario import ObserverParams
 from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.estimation.momentum_observer import ObserverParams
 
 # ---------------------------------------------------------------------------------------
 # Simulated sine sweep on the robot.
@@ -150,9 +150,9 @@ def simulate_sweep(
     for the comparison only), ``w_raw`` and ``w_hat`` (N×3, observer and filtered, heading
     frame at O_B), ``z_B`` (N, base height).
     """
+    from guide_diagram.estimation.momentum_observer import MomentumObserver
     from guide_diagram.robot import model as robot
     from guide_diagram.robot.handle_force import HandleForce
-    from guide_diagram.estimation.momentum_observer import MomentumObserver
     from guide_diagram.robot.walking import add_walking_robot, planar_logs
 
     config.validate()

@@ -17,9 +17,9 @@ paper's stopping test exact: at rest p_C - p_R = (w + D dp_R) / K. Yaw differenc
 wrapped to (-pi, pi]; p_C's yaw itself is kept continuous.
 """
 
-from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -27,8 +27,94 @@ from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 from scipy.linalg import expm
 
-from guide_diagram.sim.scenario import AdmittanceParams
 from guide_diagram.control.path import wrap_angle
+from guide_diagram.validation import positive, require
+
+
+@dataclass
+class AdmittanceParams:
+    """Admittance of eq. (1): M = diag(m, m, I_zz), K = diag(c_k k_N, c_k k_N, k_psi), D likewise.
+
+    ``mass`` [kg] and ``inertia_zz`` [kg m^2] are the robot's (Sec. V: the diagonal of the
+    robot's mass matrix); ``None`` means "read them from the robot model" (the builder does
+    that with :meth:`resolved`). ``None`` for ``k_yaw``, ``d_nominal``, ``d_yaw`` means
+    derived as in Sec. V: k_psi = k_N I_zz / m (the ratio of the angular and linear terms
+    of M), d_N = 2 sqrt(k_N m), d_psi = 2 sqrt(k_psi I_zz) (critical damping). ``kp`` is
+    the diagonal of K_P of eq. (4) [1/s].
+
+    Built with ``mass`` and ``inertia_zz`` known, the object derives the unset gains at once
+    (``AdmittanceParams(mass=50.0, inertia_zz=5.0).k_yaw == 4.0``). They are derived once,
+    at construction: to change ``k_nominal`` of such an object, build a new one (or call
+    :meth:`with_nominal`), since ``dataclasses.replace`` would keep the old derived gains.
+    """
+
+    mass: float | None = None
+    inertia_zz: float | None = None
+    k_nominal: float = 40.0
+    k_yaw: float | None = None
+    d_nominal: float | None = None
+    d_yaw: float | None = None
+    kp: list[float] = field(default_factory=lambda: [5.0, 5.0, 5.0])
+
+    def __post_init__(self) -> None:
+        self.validate()
+        if self.mass is not None and self.inertia_zz is not None:
+            derived = self._derived_gains(self.mass, self.inertia_zz)
+            for name, value in derived.items():
+                setattr(self, name, value)
+
+    def _derived_gains(self, m: float, izz: float) -> dict[str, float]:
+        """The gains of Sec. V for mass m and inertia izz, explicit values kept."""
+        k_yaw = self.k_yaw if self.k_yaw is not None else self.k_nominal * izz / m
+        d_nominal = (
+            self.d_nominal if self.d_nominal is not None else 2.0 * math.sqrt(self.k_nominal * m)
+        )
+        d_yaw = self.d_yaw if self.d_yaw is not None else 2.0 * math.sqrt(k_yaw * izz)
+        return {"k_yaw": k_yaw, "d_nominal": d_nominal, "d_yaw": d_yaw}
+
+    def resolved(
+        self, mass: float | None = None, inertia_zz: float | None = None
+    ) -> "AdmittanceParams":
+        """A copy with mass and inertia filled in (where unset) and every gain computed."""
+        m = self.mass if self.mass is not None else mass
+        izz = self.inertia_zz if self.inertia_zz is not None else inertia_zz
+        positive(m, "admittance.mass")
+        positive(izz, "admittance.inertia_zz")
+        self.validate()  # explicit gains are checked before anything is derived from them
+        return AdmittanceParams(
+            mass=m, inertia_zz=izz, k_nominal=self.k_nominal, kp=list(self.kp),
+            **self._derived_gains(m, izz),
+        )
+
+    def with_nominal(self, k_nominal: float) -> "AdmittanceParams":
+        """The same robot with another k_N, the gains derived from k_N derived again."""
+        return AdmittanceParams(mass=self.mass, inertia_zz=self.inertia_zz,
+                                k_nominal=k_nominal, kp=list(self.kp))
+
+    def validate(self, prefix: str = "admittance") -> None:
+        for name in ("mass", "inertia_zz", "k_yaw", "d_nominal", "d_yaw"):
+            value = getattr(self, name)
+            if value is not None:
+                positive(value, f"{prefix}.{name}")
+        positive(self.k_nominal, f"{prefix}.k_nominal")
+        require(isinstance(self.kp, (list, tuple)) and len(self.kp) == 3,
+                f"{prefix}.kp must have 3 entries (got {self.kp!r})")
+        for i, k in enumerate(self.kp):
+            positive(k, f"{prefix}.kp[{i}]")
+
+    @property
+    def is_resolved(self) -> bool:
+        """Every entry of M, K and D known."""
+        return None not in (self.mass, self.inertia_zz, self.k_yaw, self.d_nominal, self.d_yaw)
+
+    def summary(self) -> dict[str, float]:
+        """The numbers ``summary.json`` reports."""
+        return {
+            name: float(getattr(self, name))
+            for name in ("mass", "inertia_zz", "k_nominal", "k_yaw", "d_nominal", "d_yaw")
+        }
+
+
 
 
 def _expm(A: np.ndarray) -> np.ndarray:
@@ -171,11 +257,12 @@ class VariableAdmittance(LeafSystem):
         initial_pose: ArrayLike = (0.0, 0.0, 0.0),
     ) -> None:
         super().__init__()
-        if not params.is_resolved:
+        if params.mass is None or params.inertia_zz is None:
             raise ValueError(
-                "params must be resolved: call AdmittanceParams.resolved(mass, inertia_zz)"
+                "params need the robot's mass and inertia_zz (admittance.mass, "
+                "admittance.inertia_zz): give them, or call AdmittanceParams.resolved(m, izz)"
             )
-        params.validate()
+        params = params.resolved()
         if not period > 0:
             raise ValueError(f"period must be > 0 (got {period})")
         self._params = params

@@ -16,13 +16,41 @@ With the paper's gains (1, 1, 20, 0.5), U rises towards 2 uphill and falls towar
 downhill; D does the opposite. phi is in rad, positive uphill.
 """
 
-from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from guide_diagram.sim.scenario import POLICIES, PolicyParams
+from guide_diagram.validation import positive, require
+
+POLICIES = ("N", "U", "D")
+
+
+@dataclass
+class PolicyParams:
+    """Gains of the slope scaling policies, eq. (2)–(3): positive, with alpha3 < alpha0."""
+
+    alpha0: float = 1.0
+    alpha1: float = 1.0
+    alpha2: float = 20.0
+    alpha3: float = 0.5
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "policy") -> None:
+        for name in ("alpha0", "alpha1", "alpha2", "alpha3"):
+            positive(getattr(self, name), f"{prefix}.{name}")
+        require(
+            self.alpha3 < self.alpha0,
+            f"{prefix}.alpha3 must be < {prefix}.alpha0 "
+            f"(got {self.alpha3} and {self.alpha0}); it keeps c_U and c_D > 0 for every slope",
+        )
+
+
+
 
 
 def scaling_factor(

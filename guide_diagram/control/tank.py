@@ -16,13 +16,45 @@ stiffness change is refused (eq. 6: c-dot = 0, the scale is held) and only the d
 energy is stored. Finally the level is saturated at e_max.
 """
 
-from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from guide_diagram.sim.scenario import AdmittanceParams, TankParams
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.validation import finite, require
+
+
+@dataclass
+class TankParams:
+    """Energy tank of eq. (5)–(6) [J]: e_min < e_init <= e_max.
+
+    ``enabled = False`` passes every requested stiffness change through (the ``tank-off``
+    scenario): the tank level is still integrated by eq. (5), without bounds, to show the
+    energy the stiffness changes inject.
+    """
+
+    e_min: float = 0.1
+    e_max: float = 3.0
+    e_init: float = 0.5
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "tank") -> None:
+        for name in ("e_min", "e_max", "e_init"):
+            finite(getattr(self, name), f"{prefix}.{name}")
+        require(self.e_min >= 0, f"{prefix}.e_min must be >= 0 (got {self.e_min})")
+        require(
+            self.e_min < self.e_init <= self.e_max,
+            f"{prefix} must satisfy e_min < e_init <= e_max "
+            f"(got {self.e_min}, {self.e_init}, {self.e_max})",
+        )
+
+
 
 
 def tank_step(
@@ -94,8 +126,9 @@ class EnergyTank(LeafSystem):
     ) -> None:
         super().__init__()
         params.validate()
-        if not admittance_params.is_resolved:
-            raise ValueError("admittance_params must be resolved (mass and inertia_zz set)")
+        if admittance_params.mass is None or admittance_params.inertia_zz is None:
+            raise ValueError("admittance_params need the robot's mass and inertia_zz")
+        admittance_params = admittance_params.resolved()
         self._params = params
         self._k_nominal = admittance_params.k_nominal
         self._d_nominal = admittance_params.d_nominal

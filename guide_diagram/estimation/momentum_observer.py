@@ -111,10 +111,10 @@ CalcInverseDynamics, about 10 µs); body, frame and index look-ups are done once
 constructor, and the plant context is the observer's own, reused every tick.
 """
 
-from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
@@ -122,9 +122,36 @@ from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex, Mult
 from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
-from guide_diagram.sim.scenario import ObserverParams
 from guide_diagram.robot.locomotion.ground import fit_ground_plane
 from guide_diagram.robot.model import FOOT_RADIUS
+from guide_diagram.validation import positive, require
+
+
+@dataclass
+class ObserverParams:
+    """Momentum observer gain K_o = gain I6 [1/s] and its low-pass y_k = a y_k-1 + (1-a) x_k."""
+
+    gain: float = 5.0
+    filter_alpha: float = 0.99
+    filter_period: float = 0.01
+    period: float = 0.001
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "observer") -> None:
+        positive(self.gain, f"{prefix}.gain")
+        require(
+            0.0 <= self.filter_alpha < 1.0,
+            f"{prefix}.filter_alpha must be in [0, 1) (got {self.filter_alpha})",
+        )
+        positive(self.filter_period, f"{prefix}.filter_period")
+        positive(self.period, f"{prefix}.period")
+        require(self.period <= 0.01 and self.filter_period <= 0.05,
+                f"{prefix}.period must be <= 0.01 s and {prefix}.filter_period <= 0.05 s "
+                f"(got {self.period}, {self.filter_period})")
+
+
 
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")

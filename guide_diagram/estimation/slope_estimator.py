@@ -43,6 +43,7 @@ from pydrake.systems.framework import (
 )
 
 from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
+from guide_diagram.validation import finite, integer, positive, require
 
 
 @dataclass
@@ -74,31 +75,24 @@ class SlopeParams:
     min_points: int = 30
     max_tilt: float = 0.6
 
-    def validate(self) -> "SlopeParams":
-        """Raises ValueError naming the field and the rule; returns self."""
-        for name in ("downsample", "iterations", "seed", "ransac_n", "min_points"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ValueError(f"{name} must be an int, got {value!r}")
-        if self.downsample < 1:
-            raise ValueError(f"downsample must be >= 1, got {self.downsample}")
-        if self.iterations < 1:
-            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
-        if self.ransac_n < 3:
-            raise ValueError(f"ransac_n must be >= 3, got {self.ransac_n}")
-        if self.min_points < self.ransac_n:
-            raise ValueError(
-                f"min_points must be >= ransac_n, got {self.min_points} < {self.ransac_n}"
-            )
-        if not (math.isfinite(self.inlier_threshold) and self.inlier_threshold > 0.0):
-            raise ValueError(f"inlier_threshold must be > 0, got {self.inlier_threshold}")
-        if not (math.isfinite(self.deadband) and 0.0 <= self.deadband < math.pi / 2):
-            raise ValueError(f"deadband must be in [0, pi/2), got {self.deadband}")
-        if not (math.isfinite(self.max_tilt) and 0.0 < self.max_tilt <= math.pi / 2):
-            raise ValueError(f"max_tilt must be in (0, pi/2], got {self.max_tilt}")
-        return self
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "slope") -> None:
+        for name in ("downsample", "iterations", "ransac_n", "min_points"):
+            integer(getattr(self, name), f"{prefix}.{name}", low=1)
+        integer(self.seed, f"{prefix}.seed", low=0, high=2**31 - 1)
+        require(self.ransac_n >= 3, f"{prefix}.ransac_n must be >= 3 (got {self.ransac_n})")
+        require(self.min_points >= self.ransac_n,
+                f"{prefix}.min_points must be >= {prefix}.ransac_n "
+                f"(got {self.min_points} < {self.ransac_n})")
+        positive(self.inlier_threshold, f"{prefix}.inlier_threshold")
+        finite(self.deadband, f"{prefix}.deadband")
+        require(0.0 <= self.deadband < math.pi / 2,
+                f"{prefix}.deadband must be in [0, pi/2) rad (got {self.deadband})")
+        finite(self.max_tilt, f"{prefix}.max_tilt")
+        require(0.0 < self.max_tilt <= math.pi / 2,
+                f"{prefix}.max_tilt must be in (0, pi/2] rad (got {self.max_tilt})")
 
 
 def _open3d():
@@ -146,7 +140,8 @@ def estimate_slope(
         finds no plane with ``min_points`` inliers, or the plane is tilted more than
         ``max_tilt``. Never raises on bad clouds (invalid ``params`` raise ValueError).
     """
-    params = (params or SlopeParams()).validate()
+    params = params or SlopeParams()
+    params.validate()
     try:
         P = np.asarray(points_C)
     except (TypeError, ValueError):
@@ -223,7 +218,8 @@ class SlopeEstimator(LeafSystem):
 
     def __init__(self, params: SlopeParams | None = None, period: float = 0.1) -> None:
         super().__init__()
-        self._params = (params or SlopeParams()).validate()
+        self._params = params or SlopeParams()
+        self._params.validate()
         if not (math.isfinite(period) and period > 0.0):
             raise ValueError(f"period must be > 0, got {period}")
         _open3d()  # import now (about 0.7 s), not inside the first tick of a timed run
@@ -313,7 +309,8 @@ def add_slope_estimator(
     (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
     otherwise. Returns (estimator, camera ports).
     """
-    camera_params = (camera_params or CameraParams()).validate()
+    camera_params = camera_params or CameraParams()
+    camera_params.validate()
     camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
     estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
     builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))

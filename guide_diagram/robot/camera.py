@@ -8,8 +8,9 @@ camera's error growing with the square of the depth; with 0.005 m at 1 m the sta
 estimate on the 8.5 deg ramp scatters by about 0.001 rad and flat still reads 0).
 
 The sensor renders on demand: nothing is rendered until a consumer evaluates the
-``point_cloud`` (or ``depth_image``) port. The intended consumer is the
-:class:`~guide_diagram.estimation.slope_estimator.SlopeEstimator`, whose periodic event reads the port
+``point_cloud`` (or ``depth_image``) port. The intended consumer is the slope estimator
+(:class:`~guide_diagram.estimation.slope_estimator.SlopeEstimator`), whose periodic event
+reads the port
 directly, so one frame is rendered per estimator tick (``CameraParams.period``) from
 the state at that instant. A ZeroOrderHold in between would hand the estimator the
 previous frame (an all-zero image at t = 0), so there is none.
@@ -54,6 +55,8 @@ from pydrake.perception import BaseField, DepthImageToPointCloud
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
 
+from guide_diagram.validation import finite, integer, non_negative, positive, require
+
 os.environ.setdefault("LP_NUM_THREADS", "0")  # see "Render threads" above
 
 RENDERER_NAME = "vtk"
@@ -89,27 +92,22 @@ class CameraParams:
     depth_noise: float = 0.0
     noise_seed: int = 0
 
-    def validate(self) -> "CameraParams":
-        """Raises ValueError naming the field and the rule; returns self."""
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "camera") -> None:
         for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive int, got {value!r}")
-        if not (math.isfinite(self.fov_y) and 0.0 < self.fov_y < math.pi):
-            raise ValueError(f"fov_y must be in (0, pi) rad, got {self.fov_y}")
-        if not (math.isfinite(self.period) and self.period > 0.0):
-            raise ValueError(f"period must be > 0, got {self.period}")
-        if not (math.isfinite(self.near) and self.near > 0.0):
-            raise ValueError(f"near must be > 0, got {self.near}")
-        if not (math.isfinite(self.far) and self.far > self.near):
-            raise ValueError(f"far must be > near, got far {self.far} near {self.near}")
-        if not (math.isfinite(self.depth_noise) and self.depth_noise >= 0.0):
-            raise ValueError(f"depth_noise must be >= 0, got {self.depth_noise}")
-        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, int):
-            raise ValueError(f"noise_seed must be an int, got {self.noise_seed!r}")
-        if self.noise_seed < 0:
-            raise ValueError(f"noise_seed must be >= 0, got {self.noise_seed}")
-        return self
+            integer(getattr(self, name), f"{prefix}.{name}", low=1, high=4096)
+        finite(self.fov_y, f"{prefix}.fov_y")
+        require(0.0 < self.fov_y < math.pi,
+                f"{prefix}.fov_y must be in (0, pi) rad (got {self.fov_y})")
+        positive(self.period, f"{prefix}.period")
+        positive(self.near, f"{prefix}.near")
+        finite(self.far, f"{prefix}.far")
+        require(self.far > self.near,
+                f"{prefix}.far must be > {prefix}.near (got far {self.far}, near {self.near})")
+        non_negative(self.depth_noise, f"{prefix}.depth_noise")
+        integer(self.noise_seed, f"{prefix}.noise_seed", low=0, high=2**31 - 1)
 
     def camera_info(self) -> CameraInfo:
         """Pinhole intrinsics of the images, principal point at the image centre.
@@ -176,7 +174,8 @@ def add_depth_camera(
     follows Drake's camera convention (+z optical axis, +x right, +y down). Call before
     ``builder.Build()``.
     """
-    params = (params or CameraParams()).validate()
+    params = params or CameraParams()
+    params.validate()
     if not scene_graph.HasRenderer(RENDERER_NAME):
         scene_graph.AddRenderer(RENDERER_NAME, MakeRenderEngineVtk(RenderEngineVtkParams()))
     core = RenderCameraCore(

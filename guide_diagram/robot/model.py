@@ -17,10 +17,10 @@ The plant is discrete (1 ms by default) with SAP and point contact set explicitl
 ignores PD gains and is deprecated).
 """
 
-from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +36,8 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
+
+from guide_diagram.validation import in_range, require
 
 MODEL_PATH: Path = Path(__file__).resolve().parent / "models" / "guide_dog.sdf"
 MODEL_NAME = "guide_dog"
@@ -139,16 +141,53 @@ def add_flat_ground(plant: MultibodyPlant, friction: float = 0.8) -> None:
     )
 
 
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
+CONTACT_APPROXIMATIONS = ("sap", "lagged", "similar")
+
+
+@dataclass
+class PlantParams:
+    """The MultibodyPlant's discretisation and contact (``MultibodyPlantConfig`` fields).
+
+    Attributes:
+        time_step: plant period [s]; 1 ms with SAP is the project's default (every walking
+            and observer target was measured there).
+        contact_model: ``point`` (the default: foot spheres on the terrain boxes).
+        discrete_contact_approximation: ``sap`` (the default; TAMSI ignores the
+            ``PdControllerGains`` of the standing benchmarks and is deprecated).
+    """
+
+    time_step: float = 1e-3
+    contact_model: str = "point"
+    discrete_contact_approximation: str = "sap"
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "plant") -> None:
+        in_range(self.time_step, 1e-5, 0.01, f"{prefix}.time_step", " s")
+        require(self.contact_model in CONTACT_MODELS,
+                f"{prefix}.contact_model must be one of {CONTACT_MODELS} "
+                f"(got {self.contact_model!r})")
+        require(self.discrete_contact_approximation in CONTACT_APPROXIMATIONS,
+                f"{prefix}.discrete_contact_approximation must be one of "
+                f"{CONTACT_APPROXIMATIONS} (got {self.discrete_contact_approximation!r})")
+
+
 def add_plant(
     builder: DiagramBuilder,
     time_step: float = 1e-3,
     terrain: Any = None,
     finalize: bool = True,
+    params: PlantParams | None = None,
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """Adds the discrete SAP plant with the guide dog and the terrain to ``builder``.
 
     Args:
-        time_step: plant period (s); 1 ms is the project's default.
+        time_step: plant period (s); 1 ms is the project's default (ignored when
+            ``params`` is given).
+        params: the plant's time step and contact settings (default :class:`PlantParams`
+            with ``time_step``).
         terrain: a ``guide_diagram.world.terrain.TerrainParams`` passed to
             ``terrain.add_terrain(plant, terrain)``; ``None`` adds a flat half-space at z = 0.
         finalize: finalize the plant before returning.
@@ -156,10 +195,11 @@ def add_plant(
     Returns:
         (plant, scene_graph, model instance of the guide dog)
     """
-    if not time_step > 0:
-        raise ValueError(f"time_step must be > 0, got {time_step}")
+    params = params if params is not None else PlantParams(time_step=time_step)
     config = MultibodyPlantConfig(
-        time_step=time_step, discrete_contact_approximation="sap", contact_model="point"
+        time_step=params.time_step,
+        discrete_contact_approximation=params.discrete_contact_approximation,
+        contact_model=params.contact_model,
     )
     plant, scene_graph = AddMultibodyPlant(config, builder)
     model = add_guide_dog(plant)

@@ -33,8 +33,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from guide_diagram.robot import model as robot
 from guide_diagram.robot.handle_force import HandleForce
-from guide_diagram.robot.locomotion.trot_controller import TrotParams
 from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
+from guide_diagram.robot.locomotion.trot_controller import TrotParams
 
 #: A fall: the torso below this height above the ground (m) ...
 FALL_HEIGHT = 0.25

@@ -38,26 +38,26 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from guide_diagram.world import terrain
-from guide_diagram.control.admittance import VariableAdmittance
-from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
-from guide_diagram.robot.camera import add_depth_camera_on_frame
-from guide_diagram.sim.scenario import AdmittanceParams, Scenario
-from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
-from guide_diagram.world.ground_truth import true_slope_log
-from guide_diagram.robot.handle_force import HandleForce
-from guide_diagram.world.human import HumanModel
-from guide_diagram.robot.ideal_base import IdealBase
-from guide_diagram.robot.ideal_scene import add_kinematic_scene
-from guide_diagram.estimation.momentum_observer import MomentumObserver
-from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.control.admittance import AdmittanceParams, VariableAdmittance
 from guide_diagram.control.path import Path, PathReference
 from guide_diagram.control.policies import SlopeScheduler
-from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception
-from guide_diagram.world.scripted_wrench import ScriptedWrench
-from guide_diagram.estimation.slope_estimator import SlopeEstimator
-from guide_diagram.world.slope_profile import SlopeProfile
 from guide_diagram.control.tank import EnergyTank
+from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.estimation.momentum_observer import MomentumObserver
+from guide_diagram.estimation.slope_estimator import SlopeEstimator
+from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
+from guide_diagram.robot.camera import add_depth_camera_on_frame
+from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
+from guide_diagram.robot.handle_force import HandleForce
+from guide_diagram.robot.ideal_base import IdealBase
+from guide_diagram.robot.ideal_scene import add_kinematic_scene
+from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception
+from guide_diagram.sim.scenario import Scenario
+from guide_diagram.world import terrain
+from guide_diagram.world.ground_truth import true_slope_log
+from guide_diagram.world.human import HumanModel
+from guide_diagram.world.scripted_wrench import ScriptedWrench
+from guide_diagram.world.slope_profile import SlopeProfile
 
 #: Sampling period of every logged signal [s] (log.npz is at 100 Hz).
 LOG_PERIOD = 0.01

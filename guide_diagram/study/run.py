@@ -125,7 +125,7 @@ def design_tests(design: str) -> tuple[StudyTest, ...]:
 
 
 def design_scenario(test: StudyTest, locomotion: str = "trot"):
-    """The :class:`~guide_diagram.sim.scenario.Scenario` of a (path, stiffness, damping) combination.
+    """The :class:`~guide_diagram.sim.scenario.Scenario` of a (path, stiffness, damping) level.
 
     The combinations of Table I give ``study_scenario(N)`` itself; the others take the
     scenario of the L9 test with the same path (path, start pose, terrain, user stop)

@@ -19,16 +19,11 @@ from __future__ import annotations
 
 import math
 
-from guide_diagram.sim.scenario import (
-    AdmittanceParams,
-    Arc,
-    HumanEvent,
-    HumanParams,
-    Line,
-    PathConfig,
-    Scenario,
-)
+from guide_diagram.control.admittance import AdmittanceParams
+from guide_diagram.control.path_config import Arc, Line, PathConfig
+from guide_diagram.sim.scenario import Scenario
 from guide_diagram.study.stats import l9_design
+from guide_diagram.world.human import HumanEvent, HumanParams
 from guide_diagram.world.terrain import TerrainParams
 
 POLICY_OF_LEVEL = ("D", "N", "U")

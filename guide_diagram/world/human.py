@@ -23,16 +23,103 @@ While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| 
 along the user's velocity rides on the handle force. The user starts at rest, hand at the grip.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from guide_diagram.sim.scenario import HumanParams
+from guide_diagram.validation import finite, in_range, positive, require
+
+HUMAN_EVENT_KINDS = ("stop", "hold_back", "pull_back")
+
+
+@dataclass
+class HumanEvent:
+    """A scripted change of the user's walking, from ``start`` for ``duration`` [s].
+
+    ``kind``: ``stop`` (the user stands still, then resumes: the study's stop at about
+    20 s for 3 s), ``hold_back`` (the user walks at ``factor`` times the speed the pull
+    asks for, e.g. hesitating) or ``pull_back`` (the user steps back, against the pull, at
+    ``factor`` times the preferred speed: the robot is drawn behind its reference).
+    """
+
+    kind: str = "stop"
+    start: float = 20.0
+    duration: float = 3.0
+    factor: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "human.events") -> None:
+        require(self.kind in HUMAN_EVENT_KINDS,
+                 f"{prefix}.kind must be one of {HUMAN_EVENT_KINDS} (got {self.kind!r})")
+        require(self.start >= 0, f"{prefix}.start must be >= 0 (got {self.start})")
+        positive(self.duration, f"{prefix}.duration")
+        require(0.0 <= self.factor <= 1.0, f"{prefix}.factor must be in [0, 1]")
+
+
+@dataclass
+class HumanParams:
+    """The simulated user holding the grip (a planar walker, Sec. VI), SI units.
+
+    The arm is a spring-damper between the grip and the user's hand; the user walks
+    towards the pull they felt ``reaction_delay`` seconds ago at
+    ``preferred_speed * tanh(|pull| / pull_reference)``, with the first-order response
+    ``walk_time_constant``; a gait-frequency oscillation of ``oscillation_amplitude`` rides
+    on the handle force while walking.
+
+    ``stop_time_constant`` (0.1 s) is how firmly a user who stops, braced on both feet, holds
+    their ground: a handle force f drags them at about f tau / m, 0.13 m/s under the ~100 N
+    that stops the robot on a slope with doubled damping. With 0.2 s (first tried) 90 N
+    dragged a 75 kg user along at 0.24 m/s, walking pace rather than standing, and the
+    robot took up to 2.35 s to stop; with 0.05 s the hand force rose to 130 N and the
+    robot, still pushed by the lagging low-passed estimate (eq. of Sec. V, 1 s time
+    constant), rolled back at 0.11 m/s after stopping; 0.1 s rolls back at 0.08 m/s.
+    """
+
+    enabled: bool = True
+    mass: float = 75.0
+    preferred_speed: float = 0.9
+    arm_stiffness: float = 350.0
+    arm_damping: float = 250.0
+    lateral_ratio: float = 0.3
+    reaction_delay: float = 0.3
+    pull_reference: float = 35.0
+    walk_time_constant: float = 1.2
+    stop_time_constant: float = 0.1
+    hold_time_constant: float = 2.0
+    gait_frequency: float = 1.8
+    oscillation_amplitude: float = 3.0
+    period: float = 0.005
+    events: list[HumanEvent] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "human") -> None:
+        for name in ("mass", "preferred_speed", "arm_stiffness", "arm_damping",
+                     "pull_reference", "walk_time_constant", "stop_time_constant",
+                     "hold_time_constant",
+                     "gait_frequency", "period"):
+            positive(getattr(self, name), f"{prefix}.{name}")
+        finite(self.lateral_ratio, f"{prefix}.lateral_ratio")
+        require(0.0 < self.lateral_ratio <= 1.0,
+                f"{prefix}.lateral_ratio must be in (0, 1] (got {self.lateral_ratio})")
+        in_range(self.preferred_speed, 0.05, 2.5, f"{prefix}.preferred_speed", " m/s")
+        in_range(self.reaction_delay, 0.0, 2.0, f"{prefix}.reaction_delay", " s")
+        in_range(self.oscillation_amplitude, 0.0, 100.0, f"{prefix}.oscillation_amplitude",
+                 " N")
+        require(self.period <= 0.05, f"{prefix}.period must be <= 0.05 s (got {self.period})")
+        for i, event in enumerate(self.events):
+            event.validate(f"{prefix}.events[{i}]")
+
+
+
 
 #: Ranges [low, high] from which :func:`sample_participant` draws (uniform). The coupled
 #: user-admittance loop was swept on the ideal base: stiffer arms (> 450 N/m), longer delays

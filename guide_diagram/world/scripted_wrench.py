@@ -1,13 +1,42 @@
 """A wrench scripted in time, for the paper's stopping test (Fig. 3)."""
 
-from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from guide_diagram.sim.scenario import ScriptedWrenchConfig
+from guide_diagram.validation import finite_vector, non_negative, require
+
+
+@dataclass
+class ScriptedWrenchConfig:
+    """A wrench (f_x, f_y, tau_z) in F_B [N, N m] applied from ``start`` to ``end`` [s]."""
+
+    start: float = 12.0
+    end: float = math.inf
+    wrench_B: list[float] = field(default_factory=lambda: [-50.0, 0.0, 0.0])
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "scripted_wrench") -> None:
+        non_negative(self.start, f"{prefix}.start")
+        require(not math.isnan(self.end) and self.end > self.start,
+                f"{prefix}.end must be > {prefix}.start (got {self.end}; .inf for never)")
+        finite_vector(self.wrench_B, f"{prefix}.wrench_B", 3)
+        require(max(abs(v) for v in self.wrench_B) <= MAX_WRENCH,
+                f"{prefix}.wrench_B entries must be within +-{MAX_WRENCH:g} N (N m) "
+                f"(got {self.wrench_B})")
+
+
+#: Largest scripted force [N] (torque [N m]) entry: about twice the robot's weight.
+MAX_WRENCH = 1000.0
+
+
+
 
 
 def scripted_wrench_at(events: Sequence[ScriptedWrenchConfig], t: float) -> np.ndarray:

@@ -3,14 +3,35 @@
 Used with ``slope_source: profile`` (quick studies of the policies without rendering).
 """
 
-from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from guide_diagram.sim.scenario import SlopePoint
+from guide_diagram.validation import finite, non_negative, require
+
+
+@dataclass
+class SlopePoint:
+    """One knot of a slope profile: slope ``phi`` [rad] at arc length ``s`` [m]."""
+
+    s: float = 0.0
+    phi: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "slope_profile[0]") -> None:
+        non_negative(self.s, f"{prefix}.s")
+        finite(self.phi, f"{prefix}.phi")
+        require(abs(self.phi) < math.pi / 2,
+                f"{prefix}.phi must be within (-pi/2, pi/2) rad (got {self.phi})")
+
+
+
 
 
 class SlopeProfile(LeafSystem):

@@ -55,6 +55,8 @@ from pydrake.geometry import Box, HalfSpace
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 
+from guide_diagram.validation import finite, integer, non_negative, positive, require
+
 LAYOUTS = ("flat", "playground")
 
 # Extension of the boxes past a concave edge (m); hidden inside the neighbour box.
@@ -94,39 +96,25 @@ class TerrainParams:
     plateau_length: float = 5.0
     friction: float = 0.8
 
-    def validate(self) -> "TerrainParams":
-        """Raises ValueError naming the field and the rule; returns self."""
-        if self.layout not in LAYOUTS:
-            raise ValueError(f"layout must be one of {LAYOUTS}, got {self.layout!r}")
-        _finite(self, "slope_start_x")
-        _finite(self, "slope_center_y")
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "terrain") -> None:
+        require(self.layout in LAYOUTS,
+                f"{prefix}.layout must be one of {LAYOUTS} (got {self.layout!r})")
+        finite(self.slope_start_x, f"{prefix}.slope_start_x")
+        finite(self.slope_center_y, f"{prefix}.slope_center_y")
         for name in ("slope_length", "slope_width", "friction"):
-            _finite(self, name)
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        _finite(self, "max_angle_deg")
-        if not 0.0 < self.max_angle_deg <= 30.0:
-            raise ValueError(f"max_angle_deg must be in (0, 30], got {self.max_angle_deg}")
+            positive(getattr(self, name), f"{prefix}.{name}")
+        finite(self.max_angle_deg, f"{prefix}.max_angle_deg")
+        require(0.0 < self.max_angle_deg <= 30.0,
+                f"{prefix}.max_angle_deg must be in (0, 30] deg (got {self.max_angle_deg})")
         for name in ("transition_length", "plateau_length"):
-            _finite(self, name)
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if 2.0 * self.transition_length >= self.slope_length:
-            raise ValueError(
-                "transition_length must be < slope_length / 2, got "
-                f"{self.transition_length} with slope_length {self.slope_length}"
-            )
-        if isinstance(self.transition_steps, bool) or not isinstance(self.transition_steps, int):
-            raise ValueError(f"transition_steps must be an int, got {self.transition_steps!r}")
-        if self.transition_steps < 1:
-            raise ValueError(f"transition_steps must be >= 1, got {self.transition_steps}")
-        return self
-
-
-def _finite(params: TerrainParams, name: str) -> None:
-    value = getattr(params, name)
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
+            non_negative(getattr(self, name), f"{prefix}.{name}")
+        require(2.0 * self.transition_length < self.slope_length,
+                f"{prefix}.transition_length must be < {prefix}.slope_length / 2 "
+                f"(got {self.transition_length} with slope_length {self.slope_length})")
+        integer(self.transition_steps, f"{prefix}.transition_steps", low=1, high=50)
 
 
 @dataclass(frozen=True)

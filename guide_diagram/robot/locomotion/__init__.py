@@ -6,9 +6,9 @@ Modules (one system per file, the maths in pure functions):
 :mod:`.force_distribution`, :mod:`.swing`, :mod:`.ground`, :mod:`.kinematics`.
 """
 
-from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
 from guide_diagram.robot.locomotion.gait import GaitParams, TrotGaitScheduler
 from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
+from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
 
 __all__ = [
     "GaitParams",

@@ -29,8 +29,8 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
-from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
 from guide_diagram.robot.locomotion.gait import TrotGaitScheduler
+from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
 from guide_diagram.robot.model import JOINT_NAMES
 
 

@@ -1,0 +1,69 @@
+"""The one validation convention of every parameter dataclass.
+
+Each ``*Params`` dataclass has ``validate(self, prefix: str = "<its scenario field>") ->
+None``, which raises :class:`ValueError` naming the dotted field and the rule
+(``"policy.alpha3 must be < policy.alpha0 (got 1.0 and 1.0)"``), and calls it from
+``__post_init__``, so an object built in Python with an invalid value cannot exist.
+Objects loaded from YAML are checked as a whole by ``Scenario.validate`` (the loader sets
+fields one by one after construction), which passes each block its field name as the
+prefix.
+
+The helpers below refuse NaN and infinity everywhere unless a rule says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+
+def require(condition: bool, message: str) -> None:
+    """Raise ``ValueError(message)`` unless ``condition``."""
+    if not condition:
+        raise ValueError(message)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def finite(value: object, name: str) -> None:
+    """``value`` is a finite number."""
+    require(_is_number(value) and math.isfinite(value),
+            f"{name} must be a finite number (got {value!r})")
+
+
+def positive(value: object, name: str) -> None:
+    """``value`` is a finite number > 0."""
+    require(_is_number(value) and math.isfinite(value) and value > 0,
+            f"{name} must be a finite number > 0 (got {value!r})")
+
+
+def non_negative(value: object, name: str) -> None:
+    """``value`` is a finite number >= 0."""
+    require(_is_number(value) and math.isfinite(value) and value >= 0,
+            f"{name} must be a finite number >= 0 (got {value!r})")
+
+
+def in_range(value: object, low: float, high: float, name: str, unit: str = "") -> None:
+    """``low <= value <= high`` (a finite number)."""
+    finite(value, name)
+    require(low <= value <= high,
+            f"{name} must be in [{low:g}, {high:g}]{unit} (got {value!r})")
+
+
+def finite_vector(values: Sequence[object], name: str, size: int | None = None) -> None:
+    """Every entry finite; exactly ``size`` entries when given."""
+    if size is not None:
+        require(len(values) == size, f"{name} must have {size} entries (got {len(values)})")
+    for i, v in enumerate(values):
+        finite(v, f"{name}[{i}]")
+
+
+def integer(value: object, name: str, low: int = 0, high: int | None = None) -> None:
+    """An int (not a bool) in [low, high]."""
+    require(isinstance(value, int) and not isinstance(value, bool),
+            f"{name} must be an integer (got {value!r})")
+    require(value >= low, f"{name} must be >= {low} (got {value})")
+    if high is not None:
+        require(value <= high, f"{name} must be <= {high} (got {value})")
