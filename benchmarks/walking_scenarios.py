@@ -15,8 +15,8 @@ import argparse
 import json
 
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
-from guide_diagram.world.terrain import TerrainParams
 from guide_diagram.robot.walking import simulate_walk
+from guide_diagram.world.terrain import TerrainParams
 
 SPEED = 0.5
 SCENARIOS = {

@@ -9,8 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from guide_diagram.sim.scenario import load_scenario
 from guide_diagram.sim.diagram import build_guide_diagram
+from guide_diagram.sim.scenario import load_scenario
 
 
 def main(names: list[str]) -> int:

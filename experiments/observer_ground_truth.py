@@ -2,7 +2,8 @@
 
 The guide dog trots at 0.5 m/s on flat ground while a scripted force acts at the handle grip:
 nothing, then 50 N pulling back (from behind), then 20 N from the side (+y_W), then nothing.
-The observer (:class:`guide_diagram.estimation.momentum_observer.MomentumObserver`) sees only q, v, the
+The observer (:class:`~guide_diagram.estimation.momentum_observer.MomentumObserver`) sees
+only q, v, the
 commanded torques and the stance flags; its ``wrench`` output goes through the paper's
 low-pass (alpha 0.99 at 100 Hz). The true planar wrench at O_B in the heading frame is
 computed from the applied force for the comparison only.
@@ -32,15 +33,15 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from guide_diagram.robot import model as robot
-from guide_diagram.estimation.momentum_observer import ObserverParams
-from guide_diagram.robot.handle_force import HandleForce
+from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import (
     MomentumObserver,
+    ObserverParams,
     planar_wrench_in_heading_frame,
     yaw_of_rotation,
 )
-from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.robot import model as robot
+from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.walking import add_walking_robot
 
 #: (start time [s], force at the grip in F_W [N]); each phase lasts until the next one.

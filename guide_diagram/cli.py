@@ -9,7 +9,7 @@ from pathlib import Path
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from guide_diagram.sim.diagram import run
+    from guide_diagram.sim.run import run
     from guide_diagram.sim.scenario import load_scenario
 
     overrides = []

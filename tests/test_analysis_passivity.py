@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from guide_diagram.control.admittance import admittance_step, rotate_planar, storage
 from guide_diagram.analysis import passivity as pa
 from guide_diagram.cli import main
+from guide_diagram.control.admittance import admittance_step, rotate_planar, storage
+from guide_diagram.sim.run import run
 from guide_diagram.sim.scenario import load_scenario
-from guide_diagram.sim.diagram import run
 
 M_DIAG = np.array([52.1, 52.1, 6.26])
 ADM = {"mass": 52.1, "inertia_zz": 6.26, "k_nominal": 40.0, "k_yaw": 4.8,

@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.sim.scenario: the paper's defaults, derived gains, validation, YAML loading."""
+"""Tests of guide_diagram.sim.scenario: defaults, derived gains, validation, YAML loading."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import pytest
 
 from guide_diagram.control.admittance import AdmittanceParams
 from guide_diagram.control.path_config import Arc, Line, PathConfig
-from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.control.policies import PolicyParams
+from guide_diagram.control.tank import TankParams
+from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.sim.scenario import Scenario, builtin_scenarios, load_scenario
 from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
 from guide_diagram.world.slope_profile import SlopePoint
-from guide_diagram.control.tank import TankParams
 
 # --------------------------------------------------------------------------- defaults
 
@@ -176,7 +176,7 @@ def test_tank_bounds_edge_cases():
 
 def test_observer_rules():
     for alpha in (-0.1, 1.0, 1.5, math.nan):
-        raises_naming("observer.filter_alpha", lambda: ObserverParams(filter_alpha=alpha))
+        raises_naming("observer.filter_alpha", lambda a=alpha: ObserverParams(filter_alpha=a))
     ObserverParams(filter_alpha=0.0).validate()
     raises_naming("observer.gain", lambda: ObserverParams(gain=0.0))
     raises_naming("observer.filter_period", lambda: ObserverParams(filter_period=-0.01))
@@ -185,7 +185,7 @@ def test_observer_rules():
 
 def test_path_rules():
     for speed in (0.0, -0.5, math.nan):
-        raises_naming("path.speed", lambda: PathConfig(speed=speed))
+        raises_naming("path.speed", lambda v=speed: PathConfig(speed=v))
     raises_naming("path.segments", lambda: PathConfig(segments=[]))
     raises_naming("path.segments[0]", lambda: PathConfig(segments=[Line([0.0], [1.0, 0.0])]))
     raises_naming(
@@ -234,7 +234,8 @@ def test_scripted_wrench_rules():
         ("tank", lambda: {"tank": TankParams(e_init=0.05)}),
         ("observer.filter_alpha", lambda: {"observer": ObserverParams(filter_alpha=1.0)}),
         ("path.speed", lambda: {"path": PathConfig(speed=0.0)}),
-        ("scripted_wrench.end", lambda: {"scripted_wrench": [ScriptedWrenchConfig(), ScriptedWrenchConfig(3.0, 2.0)]}),
+        ("scripted_wrench.end",
+         lambda: {"scripted_wrench": [ScriptedWrenchConfig(), ScriptedWrenchConfig(3.0, 2.0)]}),
     ],
 )
 def test_scenario_rules(field, changes):

@@ -15,10 +15,11 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, InputPortIndex
 
-import guide_diagram.sim.diagram as diagram_module
+import guide_diagram.sim.run as run_module
+from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.sim.diagram import build_guide_diagram
+from guide_diagram.sim.run import run
 from guide_diagram.sim.scenario import Scenario, load_scenario
-from guide_diagram.control.tank import TankParams
-from guide_diagram.sim.diagram import LOG_PERIOD, build_guide_diagram, run
 
 #: DESIGN.md's log.npz keys: N x 3 and N.
 KEYS_N3 = ("p_B", "p_R", "p_C", "v_B", "u", "w_hat", "w_true")
@@ -184,7 +185,7 @@ def no_simulation(monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("a Simulator was created for an invalid scenario")
 
-    monkeypatch.setattr(diagram_module, "Simulator", forbidden)
+    monkeypatch.setattr(run_module, "Simulator", forbidden)
 
 
 @pytest.mark.parametrize(

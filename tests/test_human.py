@@ -19,19 +19,20 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.world.human import HumanEvent, HumanParams
+from guide_diagram.evaluation.metrics import along_path_velocity
+from guide_diagram.sim.run import run
 from guide_diagram.sim.scenario import load_scenario
-from guide_diagram.sim.diagram import run
 from guide_diagram.world.human import (
     PARTICIPANT_RANGES,
+    HumanEvent,
     HumanModel,
+    HumanParams,
     arm_force,
     desired_velocity,
     force_on_robot,
     sample_participant,
     walking_mode,
 )
-from guide_diagram.evaluation.metrics import along_path_velocity
 
 DT = 0.005  # HumanParams.period default
 #: A walker so heavy that the arm force does not move it (isolates the walking law).

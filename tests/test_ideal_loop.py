@@ -24,17 +24,20 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.admittance import VariableAdmittance
-from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
-from guide_diagram.world.slope_profile import SlopePoint
-from guide_diagram.sim.scenario import load_scenario
-from guide_diagram.sim.diagram import build_guide_diagram, run, simulate
-from guide_diagram.robot.ideal_base import IdealBase
-from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.control.path import PathReference
 from guide_diagram.control.policies import scaling_factor
-from guide_diagram.world.scripted_wrench import ScriptedWrench, scripted_wrench_at
-from guide_diagram.world.slope_profile import SlopeProfile
 from guide_diagram.control.tank import EnergyTank
+from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.robot.ideal_base import IdealBase
+from guide_diagram.sim.diagram import build_guide_diagram
+from guide_diagram.sim.run import run, simulate
+from guide_diagram.sim.scenario import load_scenario
+from guide_diagram.world.scripted_wrench import (
+    ScriptedWrench,
+    ScriptedWrenchConfig,
+    scripted_wrench_at,
+)
+from guide_diagram.world.slope_profile import SlopePoint, SlopeProfile
 
 ALPHA = 0.99
 LOG_DT = 0.01

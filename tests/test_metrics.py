@@ -9,18 +9,18 @@ import numpy as np
 import pytest
 
 from guide_diagram.control.admittance import AdmittanceParams
-from guide_diagram.world.human import HumanEvent, HumanParams
 from guide_diagram.control.path_config import Line, PathConfig
-from guide_diagram.sim.scenario import Scenario
-from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
-from guide_diagram.sim.diagram import COMPLETION_TOLERANCE
 from guide_diagram.evaluation.metrics import (
+    COMPLETION_TOLERANCE,
     along_path_offset,
     along_path_velocity,
     generic_metrics,
     stop_force_metrics,
     user_stop_metrics,
 )
+from guide_diagram.sim.scenario import Scenario
+from guide_diagram.world.human import HumanEvent, HumanParams
+from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
 
 DT = 0.01
 ADM = AdmittanceParams(mass=52.1, inertia_zz=6.26).resolved()

@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.control.policies: eq. (2)-(3) over a phi grid and the SlopeScheduler system."""
+"""Tests of guide_diagram.control.policies: eq. (2)-(3) over a phi grid, SlopeScheduler."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from guide_diagram.control.policies import PolicyParams
-from guide_diagram.control.policies import SlopeScheduler, scaling_factor
+from guide_diagram.control.policies import PolicyParams, SlopeScheduler, scaling_factor
 
 PHI = np.linspace(-0.6, 0.6, 241)  # rad, both signs, includes 0
 

@@ -7,9 +7,9 @@ admittance and tank, with 50 N opposing the motion at the handle from t = 3 s.
 import numpy as np
 import pytest
 
-from guide_diagram.sim.scenario import load_scenario
-from guide_diagram.sim.diagram import run
 from guide_diagram.evaluation.metrics import along_path_velocity
+from guide_diagram.sim.run import run
+from guide_diagram.sim.scenario import load_scenario
 
 FORCE_AT = 3.0
 

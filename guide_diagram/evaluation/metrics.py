@@ -1,16 +1,34 @@
-"""Scenario metrics written to ``summary.json`` (computed from the logs only)."""
+"""Scenario metrics written to ``summary.json``, computed from the logs only.
+
+The functions take the run's logs and a :class:`RunDescription`: the scenario, the
+admittance parameters used and the path (what the builder resolved). They never touch
+the diagram or the simulator.
+"""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-LOG_PERIOD = 0.01
+from guide_diagram.log_format import LOG_PERIOD
 
 if TYPE_CHECKING:
-    from guide_diagram.sim.diagram import GuideDiagram
+    from guide_diagram.control.admittance import AdmittanceParams
+    from guide_diagram.control.path import Path
+    from guide_diagram.sim.scenario import Scenario
+
+#: The path counts as completed when the reference is this close to its end [m].
+COMPLETION_TOLERANCE = 0.05
+
+
+class RunDescription(Protocol):
+    """What a run's metrics need besides its logs (a built diagram provides it)."""
+
+    scenario: Scenario
+    admittance_params: AdmittanceParams
+    path: Path
 
 
 def along_path_velocity(logs: dict[str, np.ndarray]) -> np.ndarray:
@@ -28,14 +46,12 @@ def along_path_offset(logs: dict[str, np.ndarray], a: str, b: str) -> np.ndarray
     return d[:, 0] * np.cos(yaw_R) + d[:, 1] * np.sin(yaw_R)
 
 
-def generic_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
+def generic_metrics(built: RunDescription, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
     """Tracking, interaction and completion metrics every guided run reports."""
     path = built.path
     tracking = np.linalg.norm(logs["p_B"][:, :2] - logs["p_R"][:, :2], axis=1)
     force = np.linalg.norm(logs["w_hat"][:, :2], axis=1)
     s = logs["s"]
-    from guide_diagram.sim.diagram import COMPLETION_TOLERANCE
-
     done = np.nonzero(s >= path.length - COMPLETION_TOLERANCE)[0]
     return {
         "path_length": float(path.length),
@@ -58,7 +74,9 @@ def _moving_average(x: np.ndarray, samples: int) -> np.ndarray:
     return np.convolve(x, kernel, mode="same")
 
 
-def user_stop_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | None]:
+def user_stop_metrics(
+    built: RunDescription, logs: dict[str, np.ndarray]
+) -> dict[str, float | None]:
     """How the robot answers the user's scripted stop (the study's stop at ~20 s for 3 s).
 
     ``stop_time``: seconds from the user stopping until the robot's speed along the path
@@ -83,7 +101,9 @@ def user_stop_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[
     }
 
 
-def stop_force_metrics(built: GuideDiagram, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
+def stop_force_metrics(
+    built: RunDescription, logs: dict[str, np.ndarray]
+) -> dict[str, float | bool]:
     """Fig. 3: the stopping test against the closed form of eq. (1) at steady state.
 
     With the robot on the path and a force F opposing the motion, the robot stops when
@@ -130,7 +150,7 @@ def _relative(measured: float, predicted: float) -> float:
 
 
 def summarize(
-    built: GuideDiagram, logs: dict[str, np.ndarray], duration: float, wall_time_s: float
+    built: RunDescription, logs: dict[str, np.ndarray], duration: float, wall_time_s: float
 ) -> dict:
     """``summary.json``: the run's identity, timing, admittance parameters and metrics."""
     scenario = built.scenario

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING
 
@@ -14,7 +15,7 @@ import numpy as np  # noqa: E402
 from guide_diagram.evaluation.metrics import along_path_velocity  # noqa: E402
 
 if TYPE_CHECKING:
-    from guide_diagram.sim.diagram import GuideDiagram
+    from guide_diagram.evaluation.metrics import RunDescription
 
 
 def plot_stop_force(logs: dict[str, np.ndarray], t_force: float, out: FilePath) -> None:
@@ -83,7 +84,7 @@ def plot_walk(logs: dict[str, np.ndarray], out: FilePath) -> None:
     plt.close(fig)
 
 
-def plot_top_view(built: GuideDiagram, logs: dict[str, np.ndarray], out: FilePath) -> None:
+def plot_top_view(built: RunDescription, logs: dict[str, np.ndarray], out: FilePath) -> None:
     """Path, reference p_R, compliant pose p_C and base p_B seen from above."""
     path = built.path
     s = np.linspace(0.0, path.length, max(200, int(path.length * 20)))
@@ -103,17 +104,30 @@ def plot_top_view(built: GuideDiagram, logs: dict[str, np.ndarray], out: FilePat
     plt.close(fig)
 
 
-def plot_run(built: GuideDiagram, logs: dict[str, np.ndarray], out_dir: FilePath) -> list[FilePath]:
-    """Every figure that applies to the run; returns the files written."""
-    written = []
-    top = out_dir / "top_view.png"
-    plot_top_view(built, logs, top)
-    written.append(top)
+def _save_directly(path: FilePath, draw: Callable[[FilePath], None]) -> None:
+    draw(path)
+
+
+def plot_run(
+    built: RunDescription,
+    logs: dict[str, np.ndarray],
+    out_dir: FilePath,
+    writer: Callable[[FilePath, Callable[[FilePath], None]], None] = _save_directly,
+) -> list[FilePath]:
+    """Every figure that applies to the run; returns the files written.
+
+    ``writer(path, draw)`` saves one figure (``draw(target)`` writes the PNG); the runner
+    passes one that writes under a temporary name and renames.
+    """
+    figures: dict[str, Callable[[FilePath], None]] = {
+        "top_view.png": lambda f: plot_top_view(built, logs, f),
+        "slope_tank.png": lambda f: plot_slope_tank(logs, f),
+    }
     if built.scenario.scripted_wrench:
-        out = out_dir / "stop_force.png"
-        plot_stop_force(logs, min(e.start for e in built.scenario.scripted_wrench), out)
-        written.append(out)
-    out = out_dir / "slope_tank.png"
-    plot_slope_tank(logs, out)
-    written.append(out)
+        t_force = min(e.start for e in built.scenario.scripted_wrench)
+        figures["stop_force.png"] = lambda f: plot_stop_force(logs, t_force, f)
+    written = []
+    for name, draw in figures.items():
+        writer(out_dir / name, draw)
+        written.append(out_dir / name)
     return written

@@ -60,7 +60,7 @@ def rtf_full(duration: float = 5.0) -> dict[str, float]:
     """Real-time factor and peak memory of the default closed loop over ``duration`` s."""
     import resource
 
-    from guide_diagram.sim.diagram import run
+    from guide_diagram.sim.run import run
     from guide_diagram.sim.scenario import load_scenario
 
     _, summary = run(load_scenario(FULL_LOOP_SCENARIO), duration=duration)

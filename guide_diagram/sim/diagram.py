@@ -16,21 +16,14 @@ reads phi from the scenario as a function of the reference arc length.
 
 from __future__ import annotations
 
-import json
-import time
 from dataclasses import dataclass, field
-from pathlib import Path as FilePath
 
 import numpy as np
 from pydrake.geometry import (
     Meshcat,
-    MeshcatVisualizer,
-    MeshcatVisualizerParams,
-    Rgba,
     SceneGraph,
 )
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, OutputPort
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
@@ -45,6 +38,7 @@ from guide_diagram.control.tank import EnergyTank
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
 from guide_diagram.estimation.slope_estimator import SlopeEstimator
+from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
 from guide_diagram.robot.camera import add_depth_camera_on_frame
 from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
@@ -53,14 +47,10 @@ from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
 from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception
 from guide_diagram.sim.scenario import Scenario
-from guide_diagram.world import terrain
-from guide_diagram.world.ground_truth import true_slope_log
+from guide_diagram.sim.visualization import add_visualization
 from guide_diagram.world.human import HumanModel
 from guide_diagram.world.scripted_wrench import ScriptedWrench
 from guide_diagram.world.slope_profile import SlopeProfile
-
-#: Sampling period of every logged signal [s] (log.npz is at 100 Hz).
-LOG_PERIOD = 0.01
 
 
 @dataclass
@@ -246,20 +236,6 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
                  camera=camera, walking=walking, logs=logs, scene_graph=walking.scene_graph)
 
 
-def _add_visualization(
-    builder: DiagramBuilder, scene_graph: SceneGraph, meshcat: Meshcat, scenario: Scenario,
-    path: Path,
-) -> None:
-    """Meshcat: the scene (illustration geometry) and the reference path drawn on the ground."""
-    MeshcatVisualizer.AddToBuilder(
-        builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1.0 / 30.0)
-    )
-    s = np.linspace(0.0, path.length, max(50, int(path.length * 10)))
-    xy = np.array([path.pose_at(si)[:2] for si in s])
-    z = np.asarray(terrain.height_at(scenario.terrain, xy[:, 0], xy[:, 1])) + 0.02
-    meshcat.SetLine("path", np.vstack([xy.T, z]), line_width=3.0, rgba=Rgba(0.1, 0.4, 0.9, 1.0))
-
-
 def build_guide_diagram(
     scenario: Scenario, with_loggers: bool = True, meshcat: Meshcat | None = None
 ) -> GuideDiagram:
@@ -289,7 +265,7 @@ def build_guide_diagram(
     else:
         body = _add_trot_body(builder, scenario, command)
     if meshcat is not None:
-        _add_visualization(builder, body.scene_graph, meshcat, scenario, path)
+        add_visualization(builder, body.scene_graph, meshcat, scenario, path)
     robot_pose = body.robot_pose
     extra_logs = dict(body.logs)
 
@@ -353,164 +329,3 @@ def build_guide_diagram(
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")
     return GuideDiagram(diagram, scenario, adm, path, loggers, walking=body.walking)
-
-
-def _collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
-    logs: dict[str, np.ndarray] = {}
-    t = None
-    for key, logger in built.loggers.items():
-        log = logger.FindLog(context)
-        data = log.data().T.copy()
-        if t is None:
-            t = log.sample_times().copy()
-        logs[key] = data[:, 0] if data.shape[1] == 1 else data
-    logs["t"] = t
-    return logs
-
-
-#: The path counts as completed when the reference is this close to its end [m].
-COMPLETION_TOLERANCE = 0.05
-#: A guided run ends this long after the reference reaches the end of the path [s].
-LINGER_AFTER_COMPLETION = 2.0
-
-
-def _add_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]:
-    """Ends the run when the robot falls (trot) or LINGER s after the path is completed.
-
-    Returns a dict that receives ``reason`` ("fell" or "completed") when the run ends early.
-    The fall check is ground truth (torso height and tilt), used only to stop the run.
-    """
-    from guide_diagram.robot.walking import has_fallen
-
-    diagram = simulator.get_system()
-    reference = diagram.GetSubsystemByName("path_reference")
-    arc_length = reference.GetOutputPort("arc_length")
-    end_s = built.path.length - COMPLETION_TOLERANCE
-    walking = built.walking
-    terrain_params = built.scenario.terrain
-    outcome: dict[str, str] = {}
-    completed_at: list[float] = []
-    next_check = [0.0]
-
-    def monitor(root_context) -> EventStatus:
-        t = root_context.get_time()
-        if t < next_check[0]:
-            return EventStatus.Succeeded()
-        next_check[0] = t + LOG_PERIOD
-        if walking is not None:
-            x = walking.plant.GetPositions(walking.plant.GetMyContextFromRoot(root_context))
-            if has_fallen(x, float(terrain.height_at(terrain_params, x[4], x[5]))):
-                outcome["reason"] = "fell"
-                return EventStatus.ReachedTermination(diagram, "the robot fell")
-        s = arc_length.Eval(reference.GetMyContextFromRoot(root_context))[0]
-        if s >= end_s:
-            if not completed_at:
-                completed_at.append(t)
-            elif t >= completed_at[0] + LINGER_AFTER_COMPLETION:
-                outcome["reason"] = "completed"
-                return EventStatus.ReachedTermination(diagram, "path completed")
-        return EventStatus.Succeeded()
-
-    simulator.set_monitor(monitor)
-    return outcome
-
-
-def run(
-    scenario: Scenario,
-    duration: float | None = None,
-    out_dir: str | FilePath | None = None,
-    meshcat: Meshcat | None = None,
-    record: str | FilePath | None = None,
-) -> tuple[dict[str, np.ndarray], dict]:
-    """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
-
-    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures;
-    ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation
-    (a Meshcat is created for it if none is given).
-    """
-    from guide_diagram.evaluation.metrics import summarize
-
-    duration = scenario.duration if duration is None else float(duration)
-    if not duration > 0:
-        raise ValueError(f"duration must be > 0 (got {duration})")
-    if scenario.walk_command:
-        return _run_walk(scenario, duration, out_dir)
-    if record is not None and meshcat is None:
-        meshcat = Meshcat()
-    built = build_guide_diagram(scenario, meshcat=meshcat)
-    simulator = Simulator(built.diagram)
-    simulator.set_target_realtime_rate(0.0)
-    end_reason = _add_monitor(simulator, built)
-    simulator.Initialize()
-    if record is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-    wall_time_start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    wall_time_s = time.perf_counter() - wall_time_start
-    if record is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        FilePath(record).parent.mkdir(parents=True, exist_ok=True)
-        FilePath(record).write_text(meshcat.StaticHtml())
-    logs = _collect_logs(built, simulator.get_context())
-    if "phi_true" not in logs:
-        logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
-    logs["fell"] = np.array(end_reason.get("reason") == "fell")
-    summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
-    if out_dir is not None:
-        write_outputs(built, logs, summary, FilePath(out_dir))
-    return logs, summary
-
-
-def _run_walk(
-    scenario: Scenario, duration: float, out_dir: str | FilePath | None
-) -> tuple[dict[str, np.ndarray], dict]:
-    """The walking robot alone under a constant command (the ``walk-*`` scenarios)."""
-    from guide_diagram.evaluation import plots
-    from guide_diagram.robot.walking import simulate_walk
-
-    scenario.validate()
-    terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
-    logs, summary = simulate_walk(
-        command=scenario.walk_command,
-        terrain=terrain_params,
-        duration=duration,
-        start_pose=scenario.start_pose,
-        handle_force_W=scenario.walk_handle_force_W or None,
-    )
-    logs["fell"] = np.array(bool(logs["fell"]))
-    summary = {"scenario": scenario.name, "locomotion": "trot",
-               "requested_duration": duration, **summary}
-    if out_dir is not None:
-        out = FilePath(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out / "log.npz", **{
-            k: v for k, v in logs.items() if isinstance(v, np.ndarray)
-        })
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-        plots.plot_walk(logs, out / "walk.png")
-    return logs, summary
-
-
-def simulate(
-    scenario: Scenario,
-    duration: float | None = None,
-    out_dir: str | FilePath | None = None,
-    meshcat: Meshcat | None = None,
-) -> dict[str, np.ndarray]:
-    """Run ``scenario`` and return the logs of ``log.npz`` as a dict (see :func:`run`)."""
-    logs, _ = run(scenario, duration=duration, out_dir=out_dir, meshcat=meshcat)
-    return logs
-
-
-def write_outputs(
-    built: GuideDiagram, logs: dict[str, np.ndarray], summary: dict, out_dir: FilePath
-) -> None:
-    """``log.npz``, ``summary.json`` and the scenario's figures in ``out_dir``."""
-    from guide_diagram.evaluation import plots
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    arrays = {k: v for k, v in logs.items() if isinstance(v, np.ndarray)}
-    np.savez_compressed(out_dir / "log.npz", **arrays)
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-    plots.plot_run(built, logs, out_dir)
