@@ -10,8 +10,8 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from guide_diagram.robot.camera import CameraParams, add_depth_camera, look_rotation
 from guide_diagram.estimation.slope_estimator import SlopeEstimator, estimate_slope
+from guide_diagram.robot.camera import CameraParams, add_depth_camera, look_rotation
 from guide_diagram.world.terrain import TerrainParams, add_terrain, height_at, slope_ahead
 
 A = math.radians(8.5)
@@ -179,8 +179,8 @@ STANDING_POSES = [
 
 def test_standing_robot_reads_true_slope():
     """The guide dog's own front camera, the robot posed standing parallel to the ground."""
-    from guide_diagram.robot import model as robot
     from guide_diagram.estimation.slope_estimator import add_slope_estimator
+    from guide_diagram.robot import model as robot
     from guide_diagram.world.terrain import normal_at
 
     builder = DiagramBuilder()
@@ -233,9 +233,9 @@ def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
     walking = pytest.importorskip("guide_diagram.robot.walking")
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+    from guide_diagram.estimation.slope_estimator import slope_error_summary
     from guide_diagram.robot import model as robot
     from guide_diagram.robot.camera import add_depth_camera_on_frame
-    from guide_diagram.estimation.slope_estimator import slope_error_summary
 
     builder = DiagramBuilder()
     w = walking.add_walking_robot(builder, PLAYGROUND, None, 1e-3, (start_x, 0.0, 0.0))

@@ -11,10 +11,16 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
-from guide_diagram.sim import bench
 from guide_diagram.robot import model as robot
 from guide_diagram.robot.handle_force import HandleForce
-from guide_diagram.robot.walking import SETTLE_TIME, has_fallen, planar_logs, simulate_walk, walk_summary
+from guide_diagram.robot.walking import (
+    SETTLE_TIME,
+    has_fallen,
+    planar_logs,
+    simulate_walk,
+    walk_summary,
+)
+from guide_diagram.sim import bench
 
 TARGET_SPEED = 0.5
 

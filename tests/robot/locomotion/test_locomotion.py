@@ -8,13 +8,6 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from guide_diagram.robot import model as robot
-from guide_diagram.robot.locomotion.trot_controller import (
-    GRAVITY,
-    BodyModel,
-    TrotMemory,
-    TrotParams,
-    trot_step,
-)
 from guide_diagram.robot.locomotion.force_distribution import (
     distribute_wrench,
     pyramid_edges,
@@ -32,6 +25,13 @@ from guide_diagram.robot.locomotion.ground import fit_ground_plane
 from guide_diagram.robot.locomotion.kinematics import RobotKinematics, rotation_from_quaternion
 from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
 from guide_diagram.robot.locomotion.swing import raibert_foothold, swing_trajectory
+from guide_diagram.robot.locomotion.trot_controller import (
+    GRAVITY,
+    BodyModel,
+    TrotMemory,
+    TrotParams,
+    trot_step,
+)
 
 # ----------------------------------------------------------------------------- gait
 

@@ -18,9 +18,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem
 
 from guide_diagram.robot import model as robot
-from guide_diagram.world import terrain
 from guide_diagram.robot.ideal_base import IdealBase, integrate_body_twist
 from guide_diagram.robot.ideal_scene import TerrainFollowingPositions, terrain_following_pose
+from guide_diagram.world import terrain
 from guide_diagram.world.terrain import TerrainParams
 
 TWISTS = [(0.5, 0.0, 0.3), (0.5, 0.2, -0.8), (-0.3, 0.1, 2.0), (0.0, 0.4, 1.0)]

@@ -8,8 +8,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.perception import PointCloud
 
+from guide_diagram.estimation.slope_estimator import (
+    SlopeEstimator,
+    SlopeParams,
+    estimate_slope,
+    slope_from_normal,
+)
 from guide_diagram.robot.camera import look_rotation
-from guide_diagram.estimation.slope_estimator import SlopeEstimator, SlopeParams, estimate_slope, slope_from_normal
 
 
 def plane_points_C(

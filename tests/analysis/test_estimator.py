@@ -11,9 +11,8 @@ from pydrake.systems.primitives import Linearize, LinearSystem
 
 from guide_diagram.analysis import estimator as est
 from guide_diagram.cli import main
-from guide_diagram.estimation.momentum_observer import ObserverParams
-from guide_diagram.estimation.momentum_observer import observer_linear_model
 from guide_diagram.estimation.low_pass import low_pass_bandwidth_hz
+from guide_diagram.estimation.momentum_observer import ObserverParams, observer_linear_model
 
 PARAMS = ObserverParams()
 

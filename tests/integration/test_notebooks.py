@@ -12,7 +12,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOK_DIR = Path(__file__).resolve().parent.parent / "experiments" / "notebooks"
+NOTEBOOK_DIR = Path(__file__).resolve().parents[2] / "experiments" / "notebooks"
 EXPECTED = ("estimator_frequency_response", "passivity", "study_analysis")
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 

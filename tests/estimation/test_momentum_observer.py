@@ -26,10 +26,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.momentum_observer import (
     LEGS,
     MomentumObserver,
+    ObserverParams,
     _solve_transposed_3x3,
     foot_force_from_torques,
     ground_normal_from_footholds,
@@ -458,8 +458,8 @@ def _guide_dog_pull(
     Standing: joint PD inside the plant (SAP), the observer reads the plant's net actuation.
     Walking: the trot controller at 0.5 m/s (``guide_diagram.robot.walking``).
     """
-    from guide_diagram.robot import model as robot
     from guide_diagram.estimation.low_pass import DiscreteLowPass
+    from guide_diagram.robot import model as robot
 
     builder = DiagramBuilder()
     if walking:

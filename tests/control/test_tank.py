@@ -9,8 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.admittance import AdmittanceParams
-from guide_diagram.control.tank import TankParams
-from guide_diagram.control.tank import EnergyTank, tank_step
+from guide_diagram.control.tank import EnergyTank, TankParams, tank_step
 
 K_N = 40.0
 DT = 0.01

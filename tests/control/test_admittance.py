@@ -11,6 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.admittance import (
+    AdmittanceParams,
     VariableAdmittance,
     admittance_step,
     pose_difference,
@@ -18,7 +19,6 @@ from guide_diagram.control.admittance import (
     storage,
     velocity_command,
 )
-from guide_diagram.control.admittance import AdmittanceParams
 
 DT = 0.01
 INPUTS = {
