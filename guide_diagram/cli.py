@@ -37,7 +37,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
-    from guide_diagram.study.stats import write_analysis
+    from guide_diagram.study.report import write_analysis
 
     result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
@@ -76,7 +76,7 @@ def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
 
 
 def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
-    from guide_diagram.analysis.passivity import analyze_run
+    from guide_diagram.analysis.passivity_report import analyze_run
 
     result = analyze_run(args.run_dir)
     for key in ("storage_function", "max_storage_excess_J", "max_storage_excess_from_start_J",

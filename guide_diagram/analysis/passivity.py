@@ -1,8 +1,9 @@
 r"""Passivity ledger of a run (paper Sec. IV-B): storage (eq. 7), tank (eq. 5), port powers.
 
-``guide-dog analyze passivity RUN_DIR`` reads ``RUN_DIR/log.npz`` (100 Hz, the keys of
-DESIGN.md plus ``dp_C``, ``dp_R``) and ``RUN_DIR/summary.json`` (the admittance parameters
-and ``tank_enabled``) and writes ``passivity.json`` and ``passivity.png``.
+The ledger is computed from a run's logs (100 Hz, the keys of
+:data:`guide_diagram.log_format.CLOSED_LOOP_KEYS`) and its summary (the admittance
+parameters and ``tank_enabled``); :mod:`guide_diagram.analysis.passivity_report` reads a
+run folder and writes ``passivity.json`` and ``passivity.png``.
 
 Storage and ports
 -----------------
@@ -102,27 +103,15 @@ the command uses, :math:`(p_{C,k+1} - p_{B,k})^T K_P \hat w_k` (u_k is computed 
 p_C and the measured p_B; the logged p_C - p_B of one tick is :math:`-\dot p_C dt` in
 steady tracking, an artefact of the sampling).
 
-Measured (150 s runs, 100 Hz logs): slope-tank-ideal is passive, its largest rise of S is
-0.0427 J over the first 0.13 s (the tank's rectangle rule over-counting the damping loss
-while e_v decays from -0.5 m/s), against an error bound of 0.0422 J plus 0.0006 J of
-reference supply; tank-off-ideal is not, 0.671 J in the single tick at 10.31 s where the
-stiffness scale jumps from 1 to 1.49 while the user's pull-back leaves a 0.28 m pose error
-(0.73 J injected; error bound over that tick 0). The two runs follow the same trajectory
-(the tank never refused a rise there; it paid 0.75 J at 10.31 s, 3.0 -> 2.25 J). On the
-ideal base the tracking term is 0.52 J against 315 J of |port| energy (0.17 %), and the
-base port exceeds its bound by 1.5 mJ, so even there (dp_B - dp_R, w_hat) is passive only
-approximately.
+Measured results are in ``docs/design.md`` (Passivity).
 """
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 
 from guide_diagram.control.admittance import AdmittanceParams
-from guide_diagram.control.path import wrap_angle
+from guide_diagram.planar import pose_difference, rotate_planar
 
 #: Keys log.npz must hold for the analysis.
 REQUIRED_LOG_KEYS = (
@@ -133,54 +122,6 @@ REQUIRED_LOG_KEYS = (
 REQUIRED_ADMITTANCE_KEYS = ("mass", "inertia_zz", "k_nominal", "k_yaw", "d_nominal", "d_yaw")
 #: Float tolerance of the passivity test [J].
 FLOAT_TOLERANCE_J = 1e-9
-
-
-def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
-    """(logs, summary) of a run directory; ValueError naming the file and what is wrong."""
-    run = Path(run_dir)
-    if not run.is_dir():
-        raise ValueError(f"run directory {run} does not exist")
-    log_path, summary_path = run / "log.npz", run / "summary.json"
-    for path in (log_path, summary_path):
-        if not path.is_file():
-            raise ValueError(f"{path} not found (run `guide-dog simulate ... --out {run}`)")
-    try:
-        with np.load(log_path) as data:
-            logs = {key: np.array(data[key]) for key in data.files}
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{log_path}: cannot be read ({e})") from e
-    missing = [key for key in REQUIRED_LOG_KEYS if key not in logs]
-    if missing:
-        raise ValueError(f"{log_path} lacks {missing} (a guided run of the admittance loop "
-                         "is needed, not a walk-* run)")
-    n = logs["t"].shape[0]
-    if n < 3:
-        raise ValueError(f"{log_path}: t must hold at least 3 samples (got {n})")
-    for key in REQUIRED_LOG_KEYS:
-        if logs[key].shape[0] != n:
-            raise ValueError(f"{log_path}: {key} has {logs[key].shape[0]} rows, t has {n}")
-    if not np.all(np.diff(logs["t"]) > 0):
-        raise ValueError(f"{log_path}: t must be strictly increasing")
-    try:
-        summary = json.loads(summary_path.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{summary_path}: not valid JSON ({e})") from e
-    adm = summary.get("admittance")
-    if not isinstance(adm, dict) or any(k not in adm for k in REQUIRED_ADMITTANCE_KEYS):
-        raise ValueError(f"{summary_path}: admittance must hold {list(REQUIRED_ADMITTANCE_KEYS)}")
-    return logs, summary
-
-
-def _rotate(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Rows (x, y, z-rotation) rotated about z by yaw (the third component unchanged)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
-
-
-def _pose_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    d[..., 2] = wrap_angle(d[..., 2])
-    return d
 
 
 def interval_excess(S: np.ndarray) -> tuple[float, int, int]:
@@ -220,30 +161,30 @@ def passivity_ledger(
     Dd = np.column_stack([c_d * d_n, c_d * d_n, np.full_like(c_d, d_yaw)])
     p_C, p_R, p_B = logs["p_C"], logs["p_R"], logs["p_B"]
     dp_C, dp_R = logs["dp_C"], logs["dp_R"]
-    ep = _pose_diff(p_C, p_R)
+    ep = pose_difference(p_C, p_R)
     ev = dp_C - dp_R
     V_axes = 0.5 * Md * ev**2 + 0.5 * Kd * ep**2
     V = V_axes.sum(axis=1)
     yaw = p_B[:, 2]
-    w = _rotate(logs["w_hat"], yaw)
-    dp_B = _rotate(logs["v_B"], yaw)
+    w = rotate_planar(logs["w_hat"], yaw)
+    dp_B = rotate_planar(logs["v_B"], yaw)
     P_C = np.sum(ev * w, axis=1)
     P_B = np.sum((dp_B - dp_R) * w, axis=1)
 
     # Step k -> k+1 with the inputs of tick k held (see the module docstring).
     wk, dpRk, Kk = w[:-1], dp_R[:-1], Kd[:-1]
-    dC = _pose_diff(p_C[1:], p_C[:-1])
-    dB = _pose_diff(p_B[1:], p_B[:-1])
-    dR = _pose_diff(p_R[1:], p_R[:-1])
+    dC = pose_difference(p_C[1:], p_C[:-1])
+    dB = pose_difference(p_B[1:], p_B[:-1])
+    dR = pose_difference(p_R[1:], p_R[:-1])
     W_C_axes = wk * (dC - dpRk * dt[:, None])
     W_C = W_C_axes.sum(axis=1)
     W_B = np.sum(wk * (dB - dpRk * dt[:, None]), axis=1)
     # (p_C - p_B)^T K_P w with the alignment of the command: u_k uses the new p_C (tick k+1)
     # and the measured p_B of tick k (the logged p_C - p_B of one tick is -dp_C dt in steady
     # tracking, an artefact of the sampling).
-    P_track = np.sum(_pose_diff(p_C[1:], p_B[:-1]) * kp * wk, axis=1)
+    P_track = np.sum(pose_difference(p_C[1:], p_B[:-1]) * kp * wk, axis=1)
     z_end = dp_C[1:] - dpRk  # velocity error at the end of the step, held reference
-    y_end = _pose_diff(p_C[1:], p_R[:-1])  # pose error at the end of the step, held reference
+    y_end = pose_difference(p_C[1:], p_R[:-1])  # pose error at the end of the step, held reference
     E_end = 0.5 * Md * z_end**2 + 0.5 * Kk * y_end**2
     a_R = (dp_R[1:] - dpRk) / dt[:, None]  # reference acceleration (not logged): differences
     ref_int = Kk * dpRk * dt[:, None] * 0.5 * (ep[:-1] + y_end) + Md * a_R * (
@@ -288,7 +229,7 @@ def passivity_ledger(
         "tank_dissipation": tank_dissipation, "tank_injection": tank_injection,
         "tank_clip": tank_clip, "quadrature": quadrature, "timing": timing, "hold": hold,
         "velocity_error_B": logs["v_B"] - logs["u"],
-        "pose_offset_CB": _pose_diff(p_C, p_B),
+        "pose_offset_CB": pose_difference(p_C, p_B),
     }
 
 
@@ -392,78 +333,3 @@ def analyze_logs(logs: dict[str, np.ndarray], summary: dict) -> tuple[dict, dict
         "samples": int(t.size),
     }
     return result, L
-
-
-def analyze_run(run_dir: str | Path, write: bool = True) -> dict:
-    """Analyse ``run_dir``; with ``write`` also writes passivity.json and passivity.png."""
-    logs, summary = load_run(run_dir)
-    result, ledger = analyze_logs(logs, summary)
-    if write:
-        run = Path(run_dir)
-        (run / "passivity.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
-        plot_passivity(ledger, result, run / "passivity.png")
-    return result
-
-
-def plot_passivity(ledger: dict, result: dict, path: str | Path) -> None:
-    """Storage and tank, port powers, excess functionals with the error band, c_k."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = ledger["t"]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9.5), sharex=True)
-    ax = axes[0]
-    ax.plot(t, ledger["V"], label="V (eq. 7)")
-    ax.plot(t, ledger["e"], label="tank e (eq. 5)")
-    if result["tank_enabled"]:
-        ax.plot(t, ledger["storage_total"], "k", lw=0.8, label="V + e")
-    ax.set_ylabel("energy [J]")
-    ax.legend(fontsize=8)
-    ax = axes[1]
-    ax.plot(t, ledger["P_C"], label=r"$(\dot p_C-\dot p_R)^T\hat w$")
-    ax.plot(t, ledger["P_B"], lw=0.8, label=r"$(\dot p_B-\dot p_R)^T\hat w$")
-    ax.plot(t[1:], ledger["injection"] / np.diff(t), lw=0.8,
-            label=r"$\frac{1}{2} e_p^T \dot{K} e_p$ (applied)")
-    ax.set_ylabel("power [W]")
-    ax.legend(fontsize=8)
-    ax = axes[2]
-    S, S_B = ledger["S"], ledger["S_B"]
-    beyond = S - ledger["E"] - ledger["R"]
-
-    def rise(x: np.ndarray) -> np.ndarray:
-        return x - np.minimum.accumulate(x)
-
-    ax.plot(t, rise(S), label="rise of S since its running minimum")
-    ax.plot(t, rise(S_B), lw=0.8, label="same, base port")
-    ax.plot(t, rise(beyond), "k--", lw=0.8, label="same for S - E - R (passive if 0)")
-    t0, t1 = result["excess_interval_s"]
-    ax.axvspan(t0, t1, color="C3", alpha=0.15)
-    ax.set_ylabel("excess [J]")
-    ax.legend(fontsize=8)
-    ax.set_title(
-        f"{result['storage_function']}: max excess {result['max_storage_excess_J']:.4f} J "
-        f"(error {result['integration_error_J']:.4f} J) -> "
-        f"{'passive' if result['passive'] else 'NOT passive'}", fontsize=9,
-    )
-    ax = axes[3]
-    ax.plot(t, ledger["c_k"], label="c_k applied")
-    ax.set_ylabel("stiffness scale")
-    ax.set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-__all__ = [
-    "REQUIRED_LOG_KEYS",
-    "analyze_logs",
-    "analyze_run",
-    "interval_excess",
-    "load_run",
-    "passivity_ledger",
-    "plot_passivity",
-]

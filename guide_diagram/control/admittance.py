@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 from scipy.linalg import expm
 
-from guide_diagram.control.path import wrap_angle
+from guide_diagram.planar import pose_difference, rotate_planar, wrap_angle
 from guide_diagram.validation import positive, require
 
 
@@ -146,20 +146,6 @@ def _axis_transition(m: float, k: float, d: float, dt: float) -> tuple[np.ndarra
     A[1, 2] = 1.0 / m
     E = _expm(A * dt)
     return E[:2, :2].copy(), E[:2, 2].copy()
-
-
-def rotate_planar(vector: ArrayLike, yaw: float) -> np.ndarray:
-    """Rotate the (x, y) part of a planar (x, y, z-rotation) vector by yaw; keep the third."""
-    v = np.asarray(vector, dtype=float)
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-
-
-def pose_difference(a: ArrayLike, b: ArrayLike) -> np.ndarray:
-    """a - b for poses (x, y, yaw), the yaw difference wrapped to (-pi, pi]."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return np.array([a[0] - b[0], a[1] - b[1], wrap_angle(a[2] - b[2])])
 
 
 def admittance_step(

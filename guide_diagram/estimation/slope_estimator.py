@@ -29,20 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame
 from pydrake.perception import PointCloud
 from pydrake.systems.framework import (
     Context,
-    DiagramBuilder,
     DiscreteValues,
     LeafSystem,
-    OutputPort,
 )
 
-from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
 from guide_diagram.validation import finite, integer, positive, require
 
 
@@ -250,71 +244,3 @@ class SlopeEstimator(LeafSystem):
             discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 1.0)
         else:
             discrete_state.get_mutable_vector(self._valid_index).SetAtIndex(0, 0.0)
-
-
-def slope_error_summary(
-    t: ArrayLike,
-    phi_hat: ArrayLike,
-    phi_true: ArrayLike,
-    window: float = 1.0,
-    change_tol: float = 1e-3,
-) -> dict[str, float]:
-    """Tracking error of a logged slope estimate on the slope, away from transitions.
-
-    The issue's walking target: median |phi_hat - phi_true| on the slope (samples where
-    |phi_true| > ``change_tol``), leaving out samples within ``window`` seconds of a
-    change of phi_true by more than ``change_tol`` between samples (a transition seen by
-    the camera, which then looks at two planes; the tolerance ignores the tiny changes
-    that heading wobble makes while walking). Returns
-    ``median``, ``p90``, ``max`` (rad) and ``count`` of the samples kept (NaN stats
-    when none is left).
-    """
-    t, phi_hat, phi_true = (np.asarray(a, float).ravel() for a in (t, phi_hat, phi_true))
-    if not (t.shape == phi_hat.shape == phi_true.shape):
-        raise ValueError("t, phi_hat and phi_true must have the same length")
-    if not window >= 0.0:
-        raise ValueError(f"window must be >= 0, got {window}")
-    changes = t[1:][np.abs(np.diff(phi_true)) > change_tol]
-    keep = np.abs(phi_true) > change_tol
-    if changes.size:
-        distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
-        keep &= distance > window
-    err = np.abs(phi_hat[keep] - phi_true[keep])
-    if err.size == 0:
-        return {"median": math.nan, "p90": math.nan, "max": math.nan, "count": 0}
-    return {
-        "median": float(np.median(err)),
-        "p90": float(np.percentile(err, 90)),
-        "max": float(err.max()),
-        "count": int(err.size),
-    }
-
-
-def add_slope_estimator(
-    builder: DiagramBuilder,
-    plant: MultibodyPlant,
-    scene_graph: SceneGraph,
-    camera_frame: Frame,
-    robot_pose: OutputPort | None = None,
-    camera_params: CameraParams | None = None,
-    params: SlopeParams | None = None,
-    name: str = "slope_estimator",
-) -> tuple["SlopeEstimator", DepthCameraPorts]:
-    """Adds the depth camera on ``camera_frame`` and a :class:`SlopeEstimator` fed by it.
-
-    The estimator runs at ``camera_params.period`` and reads the camera's point cloud and
-    pose directly (no ZeroOrderHold). ``robot_pose`` (x, y, yaw), when given, is
-    connected to the estimator's ``robot_pose`` input; otherwise that input is left for
-    the caller. Hide the robot's own geometry from the camera first
-    (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
-    otherwise. Returns (estimator, camera ports).
-    """
-    camera_params = camera_params or CameraParams()
-    camera_params.validate()
-    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
-    estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
-    builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
-    builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
-    if robot_pose is not None:
-        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
-    return estimator, camera

@@ -11,8 +11,10 @@ import math
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.planar import rotate_xy
 
 if TYPE_CHECKING:
     from guide_diagram.control.admittance import AdmittanceParams
@@ -34,9 +36,8 @@ class RunDescription(Protocol):
 def along_path_velocity(logs: dict[str, np.ndarray]) -> np.ndarray:
     """Base velocity projected on the reference heading x_R [m/s] (v_B is in F_B)."""
     v_B, yaw_B, yaw_R = logs["v_B"], logs["p_B"][:, 2], logs["p_R"][:, 2]
-    c, s = np.cos(yaw_B), np.sin(yaw_B)
-    v_W = np.stack([c * v_B[:, 0] - s * v_B[:, 1], s * v_B[:, 0] + c * v_B[:, 1]], axis=1)
-    return v_W[:, 0] * np.cos(yaw_R) + v_W[:, 1] * np.sin(yaw_R)
+    v_x_R, _ = rotate_xy(*rotate_xy(v_B[:, 0], v_B[:, 1], yaw_B), -yaw_R)
+    return v_x_R
 
 
 def along_path_offset(logs: dict[str, np.ndarray], a: str, b: str) -> np.ndarray:
@@ -177,3 +178,41 @@ def summarize(
     if scenario.scripted_wrench:
         summary["stop_force"] = stop_force_metrics(built, logs)
     return summary
+
+
+def slope_error_summary(
+    t: ArrayLike,
+    phi_hat: ArrayLike,
+    phi_true: ArrayLike,
+    window: float = 1.0,
+    change_tol: float = 1e-3,
+) -> dict[str, float]:
+    """Tracking error of a logged slope estimate on the slope, away from transitions.
+
+    The issue's walking target: median |phi_hat - phi_true| on the slope (samples where
+    |phi_true| > ``change_tol``), leaving out samples within ``window`` seconds of a
+    change of phi_true by more than ``change_tol`` between samples (a transition seen by
+    the camera, which then looks at two planes; the tolerance ignores the tiny changes
+    that heading wobble makes while walking). Returns
+    ``median``, ``p90``, ``max`` (rad) and ``count`` of the samples kept (NaN stats
+    when none is left).
+    """
+    t, phi_hat, phi_true = (np.asarray(a, float).ravel() for a in (t, phi_hat, phi_true))
+    if not (t.shape == phi_hat.shape == phi_true.shape):
+        raise ValueError("t, phi_hat and phi_true must have the same length")
+    if not window >= 0.0:
+        raise ValueError(f"window must be >= 0, got {window}")
+    changes = t[1:][np.abs(np.diff(phi_true)) > change_tol]
+    keep = np.abs(phi_true) > change_tol
+    if changes.size:
+        distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
+        keep &= distance > window
+    err = np.abs(phi_hat[keep] - phi_true[keep])
+    if err.size == 0:
+        return {"median": math.nan, "p90": math.nan, "max": math.nan, "count": 0}
+    return {
+        "median": float(np.median(err)),
+        "p90": float(np.percentile(err, 90)),
+        "max": float(err.max()),
+        "count": int(err.size),
+    }

@@ -23,6 +23,8 @@ from pydrake.geometry import (
     Meshcat,
     SceneGraph,
 )
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
     Adder,
@@ -32,15 +34,17 @@ from pydrake.systems.primitives import (
 )
 
 from guide_diagram.control.admittance import AdmittanceParams, VariableAdmittance
-from guide_diagram.control.path import Path, PathReference
+from guide_diagram.control.path import Path
+from guide_diagram.control.path_reference import PathReference
 from guide_diagram.control.policies import SlopeScheduler
 from guide_diagram.control.tank import EnergyTank
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
-from guide_diagram.estimation.slope_estimator import SlopeEstimator
+from guide_diagram.estimation.slope_estimator import SlopeEstimator, SlopeParams
 from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.planar import rotate_xy
 from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
-from guide_diagram.robot.camera import add_depth_camera_on_frame
+from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
 from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.ideal_base import IdealBase
@@ -79,8 +83,8 @@ def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
 def _initial_grip_position(start_pose: list[float]) -> np.ndarray:
     x, y, yaw = start_pose
     r = grip_offset_B()
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([x + c * r[0] - s * r[1], y + s * r[0] + c * r[1]])
+    dx, dy = rotate_xy(r[0], r[1], yaw)
+    return np.array([x + dx, y + dy])
 
 
 def _add_loggers(builder: DiagramBuilder, ports: dict[str, OutputPort]) -> dict[str, VectorLogSink]:
@@ -100,7 +104,8 @@ class _Body:
     base_velocity: OutputPort
     wrench_estimate: OutputPort
     wrench_true: OutputPort
-    camera: object | None = None
+    #: (plant, scene graph, frame) the depth camera is mounted on, or None.
+    camera: tuple | None = None
     walking: object | None = None
     logs: dict[str, OutputPort] = field(default_factory=dict)
     scene_graph: SceneGraph | None = None
@@ -171,10 +176,8 @@ def _add_ideal_body(
         scene = add_kinematic_scene(builder, scenario.terrain)
         builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
     if scenario.slope_source == "camera":
-        camera = add_depth_camera_on_frame(
-            builder, scene.plant, scene.scene_graph,
-            scene.plant.GetFrameByName(CAMERA_FRAME, scene.model), scenario.camera,
-        )
+        camera = (scene.plant, scene.scene_graph,
+                  scene.plant.GetFrameByName(CAMERA_FRAME, scene.model))
     return _Body(robot_pose, base.GetOutputPort("base_velocity"),
                  low_pass.GetOutputPort("filtered"), applied,
                  camera=camera, logs=logs,
@@ -225,15 +228,42 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     camera = None
     if scenario.slope_source == "camera":
         hide_robot_from_perception(plant, walking.scene_graph, model)
-        camera = add_depth_camera_on_frame(
-            builder, plant, walking.scene_graph,
-            plant.GetFrameByName(CAMERA_FRAME, model), scenario.camera,
-        )
+        camera = (plant, walking.scene_graph, plant.GetFrameByName(CAMERA_FRAME, model))
     logs["w_raw"] = observer.GetOutputPort("wrench")
     logs["stance"] = walking.stance
     return _Body(robot_pose, base_state.GetOutputPort("base_velocity"),
                  low_pass.GetOutputPort("filtered"), grip.GetOutputPort("wrench"),
                  camera=camera, walking=walking, logs=logs, scene_graph=walking.scene_graph)
+
+
+def add_slope_estimator(
+    builder: DiagramBuilder,
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    camera_frame: Frame,
+    robot_pose: OutputPort | None = None,
+    camera_params: CameraParams | None = None,
+    params: SlopeParams | None = None,
+    name: str = "slope_estimator",
+) -> tuple[SlopeEstimator, DepthCameraPorts]:
+    """Adds the depth camera on ``camera_frame`` and a :class:`SlopeEstimator` fed by it.
+
+    The estimator runs at ``camera_params.period`` and reads the camera's point cloud and
+    pose directly (no ZeroOrderHold). ``robot_pose`` (x, y, yaw), when given, is
+    connected to the estimator's ``robot_pose`` input; otherwise that input is left for
+    the caller. Hide the robot's own geometry from the camera first
+    (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
+    otherwise. Returns (estimator, camera ports).
+    """
+    camera_params = camera_params or CameraParams()
+    camera_params.validate()
+    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
+    estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
+    builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
+    builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
+    if robot_pose is not None:
+        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
+    return estimator, camera
 
 
 def build_guide_diagram(
@@ -271,12 +301,9 @@ def build_guide_diagram(
 
     # Slope: RANSAC on the depth camera (Sec. V), or a profile phi(s) from the scenario.
     if body.camera is not None:
-        estimator = builder.AddNamedSystem(
-            "slope_estimator", SlopeEstimator(scenario.slope, period=scenario.camera.period)
+        estimator, _ = add_slope_estimator(
+            builder, *body.camera, robot_pose, scenario.camera, scenario.slope
         )
-        builder.Connect(body.camera.point_cloud, estimator.GetInputPort("point_cloud"))
-        builder.Connect(body.camera.camera_pose, estimator.GetInputPort("camera_pose"))
-        builder.Connect(robot_pose, estimator.GetInputPort("robot_pose"))
         slope = estimator.GetOutputPort("slope")
         extra_logs["slope_valid"] = estimator.GetOutputPort("valid")
         # phi_true (ground truth) is computed from the logged pose after the run.

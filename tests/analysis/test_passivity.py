@@ -9,6 +9,7 @@ import pytest
 from scipy.linalg import expm
 
 from guide_diagram.analysis import passivity as pa
+from guide_diagram.analysis import passivity_report as report
 from guide_diagram.cli import main
 from guide_diagram.control.admittance import admittance_step, rotate_planar, storage
 from guide_diagram.sim.run import run
@@ -139,21 +140,21 @@ def test_injection_makes_a_tankless_run_not_passive():
 
 def test_load_run_errors_name_the_file(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
-        pa.load_run(tmp_path / "nope")
+        report.load_run(tmp_path / "nope")
     with pytest.raises(ValueError, match="log.npz not found"):
-        pa.load_run(tmp_path)
+        report.load_run(tmp_path)
     logs = _synthetic_logs(n=5)
     del logs["dp_C"]
     np.savez(tmp_path / "log.npz", **logs)
     with pytest.raises(ValueError, match="summary.json not found"):
-        pa.load_run(tmp_path)
+        report.load_run(tmp_path)
     (tmp_path / "summary.json").write_text(json.dumps({"admittance": ADM}))
     with pytest.raises(ValueError, match=r"log.npz lacks \['dp_C'\]"):
-        pa.load_run(tmp_path)
+        report.load_run(tmp_path)
     np.savez(tmp_path / "log.npz", **_synthetic_logs(n=5))
     (tmp_path / "summary.json").write_text(json.dumps({"admittance": {"mass": 1.0}}))
     with pytest.raises(ValueError, match="summary.json: admittance must hold"):
-        pa.load_run(tmp_path)
+        report.load_run(tmp_path)
     assert main(["analyze", "passivity", str(tmp_path / "nope")]) == 2
 
 
@@ -175,7 +176,7 @@ def ideal_runs(tmp_path_factory):
 def test_tank_run_is_passive_and_tank_off_is_not(ideal_runs):
     assert main(["analyze", "passivity", str(ideal_runs["slope-tank-ideal"])]) == 0
     tank = json.loads((ideal_runs["slope-tank-ideal"] / "passivity.json").read_text())
-    off = pa.analyze_run(ideal_runs["tank-off-ideal"])
+    off = report.analyze_run(ideal_runs["tank-off-ideal"])
     assert tank["tank_enabled"] and not off["tank_enabled"]
     assert tank["storage_function"].startswith("V + e")
     assert tank["passive"]

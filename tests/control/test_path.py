@@ -10,7 +10,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from guide_diagram.control.path import Arc, Line, Path, PathReference, wrap_angle
+from guide_diagram.control.path import Arc, Line, Path, wrap_angle
+from guide_diagram.control.path_reference import PathReference
 
 SPEED = 0.5
 

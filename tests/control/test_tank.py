@@ -1,4 +1,4 @@
-"""Tests of guide_diagram.control.tank: the three cases of eq. (5)-(6) by hand, bounds, the system."""
+"""Tests of guide_diagram.control.tank: eq. (5)-(6) step by step and the EnergyTank system."""
 
 from __future__ import annotations
 

@@ -256,7 +256,7 @@ def test_params_load_from_yaml():
 
 
 def test_slope_error_summary_excludes_flat_and_transitions():
-    from guide_diagram.estimation.slope_estimator import slope_error_summary
+    from guide_diagram.evaluation.metrics import slope_error_summary
 
     t = np.arange(0.0, 10.0, 0.1)
     phi_true = np.where(t < 3.0, 0.0, np.where(t < 6.0, 0.1, 0.15))
@@ -276,7 +276,7 @@ def test_slope_error_summary_excludes_flat_and_transitions():
 
 
 def test_slope_error_summary_ignores_heading_wobble():
-    from guide_diagram.estimation.slope_estimator import slope_error_summary
+    from guide_diagram.evaluation.metrics import slope_error_summary
 
     t = np.arange(0.0, 10.0, 0.1)
     wobble = 1e-5 * np.sin(7.0 * t)

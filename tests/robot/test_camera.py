@@ -179,7 +179,7 @@ STANDING_POSES = [
 
 def test_standing_robot_reads_true_slope():
     """The guide dog's own front camera, the robot posed standing parallel to the ground."""
-    from guide_diagram.estimation.slope_estimator import add_slope_estimator
+    from guide_diagram.sim.diagram import add_slope_estimator
     from guide_diagram.robot import model as robot
     from guide_diagram.world.terrain import normal_at
 
@@ -233,7 +233,7 @@ def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
     walking = pytest.importorskip("guide_diagram.robot.walking")
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-    from guide_diagram.estimation.slope_estimator import slope_error_summary
+    from guide_diagram.evaluation.metrics import slope_error_summary
     from guide_diagram.robot import model as robot
     from guide_diagram.robot.camera import add_depth_camera_on_frame
 

@@ -1,0 +1,119 @@
+"""``guide-dog analyze passivity RUN_DIR``: read a run, compute its ledger, write the report.
+
+Reads ``log.npz`` and ``summary.json`` (:mod:`guide_diagram.log_format`), computes the
+ledger of :mod:`guide_diagram.analysis.passivity` and writes ``passivity.json`` and
+``passivity.png`` beside them.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from guide_diagram.analysis.passivity import (
+    REQUIRED_ADMITTANCE_KEYS,
+    REQUIRED_LOG_KEYS,
+    analyze_logs,
+)
+
+
+def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(logs, summary) of a run directory; ValueError naming the file and what is wrong."""
+    run = Path(run_dir)
+    if not run.is_dir():
+        raise ValueError(f"run directory {run} does not exist")
+    log_path, summary_path = run / "log.npz", run / "summary.json"
+    for path in (log_path, summary_path):
+        if not path.is_file():
+            raise ValueError(f"{path} not found (run `guide-dog simulate ... --out {run}`)")
+    try:
+        with np.load(log_path) as data:
+            logs = {key: np.array(data[key]) for key in data.files}
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{log_path}: cannot be read ({e})") from e
+    missing = [key for key in REQUIRED_LOG_KEYS if key not in logs]
+    if missing:
+        raise ValueError(f"{log_path} lacks {missing} (a guided run of the admittance loop "
+                         "is needed, not a walk-* run)")
+    n = logs["t"].shape[0]
+    if n < 3:
+        raise ValueError(f"{log_path}: t must hold at least 3 samples (got {n})")
+    for key in REQUIRED_LOG_KEYS:
+        if logs[key].shape[0] != n:
+            raise ValueError(f"{log_path}: {key} has {logs[key].shape[0]} rows, t has {n}")
+    if not np.all(np.diff(logs["t"]) > 0):
+        raise ValueError(f"{log_path}: t must be strictly increasing")
+    try:
+        summary = json.loads(summary_path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{summary_path}: not valid JSON ({e})") from e
+    adm = summary.get("admittance")
+    if not isinstance(adm, dict) or any(k not in adm for k in REQUIRED_ADMITTANCE_KEYS):
+        raise ValueError(f"{summary_path}: admittance must hold {list(REQUIRED_ADMITTANCE_KEYS)}")
+    return logs, summary
+
+
+def analyze_run(run_dir: str | Path, write: bool = True) -> dict:
+    """Analyse ``run_dir``; with ``write`` also writes passivity.json and passivity.png."""
+    logs, summary = load_run(run_dir)
+    result, ledger = analyze_logs(logs, summary)
+    if write:
+        run = Path(run_dir)
+        (run / "passivity.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+        plot_passivity(ledger, result, run / "passivity.png")
+    return result
+
+
+def plot_passivity(ledger: dict, result: dict, path: str | Path) -> None:
+    """Storage and tank, port powers, excess functionals with the error band, c_k."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = ledger["t"]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9.5), sharex=True)
+    ax = axes[0]
+    ax.plot(t, ledger["V"], label="V (eq. 7)")
+    ax.plot(t, ledger["e"], label="tank e (eq. 5)")
+    if result["tank_enabled"]:
+        ax.plot(t, ledger["storage_total"], "k", lw=0.8, label="V + e")
+    ax.set_ylabel("energy [J]")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.plot(t, ledger["P_C"], label=r"$(\dot p_C-\dot p_R)^T\hat w$")
+    ax.plot(t, ledger["P_B"], lw=0.8, label=r"$(\dot p_B-\dot p_R)^T\hat w$")
+    ax.plot(t[1:], ledger["injection"] / np.diff(t), lw=0.8,
+            label=r"$\frac{1}{2} e_p^T \dot{K} e_p$ (applied)")
+    ax.set_ylabel("power [W]")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    S, S_B = ledger["S"], ledger["S_B"]
+    beyond = S - ledger["E"] - ledger["R"]
+
+    def rise(x: np.ndarray) -> np.ndarray:
+        return x - np.minimum.accumulate(x)
+
+    ax.plot(t, rise(S), label="rise of S since its running minimum")
+    ax.plot(t, rise(S_B), lw=0.8, label="same, base port")
+    ax.plot(t, rise(beyond), "k--", lw=0.8, label="same for S - E - R (passive if 0)")
+    t0, t1 = result["excess_interval_s"]
+    ax.axvspan(t0, t1, color="C3", alpha=0.15)
+    ax.set_ylabel("excess [J]")
+    ax.legend(fontsize=8)
+    ax.set_title(
+        f"{result['storage_function']}: max excess {result['max_storage_excess_J']:.4f} J "
+        f"(error {result['integration_error_J']:.4f} J) -> "
+        f"{'passive' if result['passive'] else 'NOT passive'}", fontsize=9,
+    )
+    ax = axes[3]
+    ax.plot(t, ledger["c_k"], label="c_k applied")
+    ax.set_ylabel("stiffness scale")
+    ax.set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
