@@ -24,7 +24,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.admittance import VariableAdmittance
-from guide_diagram.control.path import PathReference
+from guide_diagram.control.path_reference import PathReference
 from guide_diagram.control.policies import scaling_factor
 from guide_diagram.control.tank import EnergyTank
 from guide_diagram.estimation.low_pass import DiscreteLowPass
