@@ -1,7 +1,7 @@
 """Shared fixtures of the foundation's tests.
 
-The admittance parameters are pinned to ANYmal-class numbers (DRAKE_NOTES.md: 52.1 kg,
-I_zz 6.26 kg m^2) so the block tests do not depend on the robot model.
+The admittance parameters are pinned to ANYmal-class numbers (the public ANYmal C
+description: 52.1 kg, I_zz 6.26 kg m^2) so the block tests do not depend on the robot model.
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ the geometry of :mod:`guide_diagram.control.path` (which checks gaps, lengths an
 from dataclasses import dataclass, field
 from typing import Union
 
+from guide_diagram.control import path as path_module
 from guide_diagram.validation import finite, finite_vector, positive, require
 
 #: Fastest path speed a scenario may ask for [m/s] (people walk at 1.2-1.5 m/s).
@@ -66,8 +67,6 @@ class PathConfig:
 
     def build(self):
         """The :class:`guide_diagram.control.path.Path` (validated there: gaps, lengths, radii)."""
-        from guide_diagram.control import path as path_module
-
         segments = []
         for seg in self.segments:
             if isinstance(seg, Line):

@@ -1,1 +1,8 @@
-"""TODO"""
+"""What the robot infers from its own senses.
+
+- ``momentum_observer``: the momentum-based wrench observer (Sec. IV-D) and its Params;
+- ``low_pass``: the discrete first-order low-pass on its output (Sec. V);
+- ``slope_estimator``: RANSAC plane fit on the depth camera's point cloud (Sec. V).
+
+Nothing here reads ground truth, nor imports ``world``, ``sim``, ``study`` or ``evaluation``.
+"""

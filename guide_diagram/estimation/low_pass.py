@@ -72,8 +72,4 @@ class DiscreteLowPass(LeafSystem):
         )
 
 
-# The momentum observer has its own module (one block per file); re-exported here so the
-# estimation chain is importable from one place (DESIGN.md: observer.MomentumObserver).
-from guide_diagram.estimation.momentum_observer import MomentumObserver  # noqa: E402
-
-__all__ = ["DiscreteLowPass", "MomentumObserver", "low_pass_bandwidth_hz", "low_pass_step"]
+__all__ = ["DiscreteLowPass", "low_pass_bandwidth_hz", "low_pass_step"]

@@ -8,7 +8,7 @@ onto the sagittal plane x_B z_B. The slope angle phi is then computed using atan
 projected components. [...] a deadband sets phi = 0 below 0.025 rad."
 
 Choice where the paper is ambiguous: "transformed into F_B" is read as the
-gravity-aligned heading frame H (the yaw of F_B only, DESIGN.md), so that body pitch
+gravity-aligned heading frame H (the yaw of F_B only; docs/design.md), so that body pitch
 and roll, which the camera pose already accounts for, do not bias phi; phi is then the
 inclination of the terrain along the robot's heading, positive uphill:
 

@@ -247,13 +247,13 @@ def look_rotation(yaw: float, pitch_down: float) -> RotationMatrix:
 class DepthNoise(LeafSystem):
     """Adds depth-proportional Gaussian noise to a depth image (a stereo camera's error).
 
-    @system
-    name: DepthNoise
-    input_ports:
-    - depth_image
-    output_ports:
-    - noisy_depth_image
-    @endsystem
+    .. pydrake_system::
+
+        name: DepthNoise
+        input_ports:
+        - depth_image
+        output_ports:
+        - noisy_depth_image
 
     .. math::
 

@@ -12,16 +12,15 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from guide_diagram.robot.model import BASE_BODY, HANDLE_GRIP_FRAME, add_guide_dog
 
 
 @functools.cache
 def grip_offset_B() -> tuple[float, float, float]:
     """Position of the frame ``handle_grip`` in F_B [m], read from the robot model."""
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from guide_diagram.robot.model import BASE_BODY, HANDLE_GRIP_FRAME, add_guide_dog
-
     plant = MultibodyPlant(0.0)
     model = add_guide_dog(plant)
     plant.Finalize()

@@ -38,6 +38,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from guide_diagram.validation import in_range, require
+from guide_diagram.world import terrain as terrain_module
 
 MODEL_PATH: Path = Path(__file__).resolve().parent / "models" / "guide_dog.sdf"
 MODEL_NAME = "guide_dog"
@@ -206,8 +207,6 @@ def add_plant(
     if terrain is None:
         add_flat_ground(plant)
     else:
-        from guide_diagram.world import terrain as terrain_module
-
         terrain_module.add_terrain(plant, terrain)
     if finalize:
         plant.Finalize()

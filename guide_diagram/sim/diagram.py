@@ -10,7 +10,7 @@
 
 ``locomotion: ideal``: the base is :class:`~guide_diagram.robot.ideal_base.IdealBase` (it follows
 u exactly) and the wrench fed to the low-pass is the applied external wrench itself (the
-scripted wrench), as DESIGN.md specifies for the fast mode. ``slope_source: profile``
+scripted wrench): the fast mode of docs/design.md. ``slope_source: profile``
 reads phi from the scenario as a function of the reference arc length.
 """
 
@@ -49,7 +49,8 @@ from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
-from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception
+from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception, mass_and_inertia_zz
+from guide_diagram.robot.walking import add_walking_robot
 from guide_diagram.sim.scenario import Scenario
 from guide_diagram.sim.visualization import add_visualization
 from guide_diagram.world.human import HumanModel
@@ -73,8 +74,6 @@ def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
     """The scenario's admittance parameters with M read from the robot model where unset."""
     params = scenario.admittance
     if params.mass is None or params.inertia_zz is None:
-        from guide_diagram.robot.model import mass_and_inertia_zz
-
         mass, inertia_zz = mass_and_inertia_zz()
         return params.resolved(mass, inertia_zz)
     return params.resolved()
@@ -186,8 +185,6 @@ def _add_ideal_body(
 
 def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
     """The walking quadruped; the admittance sees the momentum observer's filtered wrench."""
-    from guide_diagram.robot.walking import add_walking_robot
-
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
@@ -269,10 +266,29 @@ def add_slope_estimator(
 def build_guide_diagram(
     scenario: Scenario, with_loggers: bool = True, meshcat: Meshcat | None = None
 ) -> GuideDiagram:
-    """Wire the closed loop of DESIGN.md for ``scenario`` (validated first).
+    """Wire the closed loop for ``scenario`` (validated first); see docs/design.md.
 
     ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram);
     ``meshcat`` adds a MeshcatVisualizer (30 Hz) and draws the path.
+
+    .. pydrake_system::
+
+        name: guide_dog[scenario]
+        output_ports:
+        - robot_pose
+        - velocity_command
+        - wrench_estimate
+        - slope_estimate
+        - stiffness_scale
+        - damping_scale
+        - tank_energy
+        - truth_wrench_B
+        - truth_plant_state (walking robot only)
+
+    Ports named ``truth_*`` are ground truth that no block of the robot reads (as Drake's
+    ManipulationStation marks its "cheat" ports): they exist for logs, comparison plots
+    and tests. Everything the controller and estimators use comes from the robot's own
+    senses.
     """
     scenario.validate()
     adm = resolve_admittance(scenario)
@@ -353,6 +369,20 @@ def build_guide_diagram(
         **extra_logs,
     }
     loggers = _add_loggers(builder, log_ports) if with_loggers else {}
+    exported = {
+        "robot_pose": robot_pose,
+        "velocity_command": command,
+        "wrench_estimate": body.wrench_estimate,
+        "slope_estimate": slope,
+        "stiffness_scale": tank.GetOutputPort("stiffness_scale"),
+        "damping_scale": scheduler.GetOutputPort("damping_scale"),
+        "tank_energy": tank.GetOutputPort("energy"),
+        "truth_wrench_B": body.wrench_true,
+    }
+    if body.walking is not None:
+        exported["truth_plant_state"] = body.walking.state
+    for name, port in exported.items():
+        builder.ExportOutput(port, name)
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")
     return GuideDiagram(diagram, scenario, adm, path, loggers, walking=body.walking)

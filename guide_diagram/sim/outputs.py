@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from guide_diagram.evaluation import plots
 from guide_diagram.log_format import LOG_FILE, SUMMARY_FILE
 
 
@@ -86,8 +87,6 @@ def _arrays(logs: dict) -> dict[str, np.ndarray]:
 
 def write_outputs(built, logs: dict[str, np.ndarray], summary: dict, out_dir: Path) -> None:
     """``log.npz``, ``summary.json`` and the scenario's figures in ``out_dir``."""
-    from guide_diagram.evaluation import plots
-
     out_dir = Path(out_dir)
     write_npz_atomic(out_dir / LOG_FILE, _arrays(logs))
     write_json_atomic(out_dir / SUMMARY_FILE, summary)
@@ -96,8 +95,6 @@ def write_outputs(built, logs: dict[str, np.ndarray], summary: dict, out_dir: Pa
 
 def write_walk_outputs(logs: dict[str, np.ndarray], summary: dict, out_dir: Path) -> None:
     """The files of a ``walk-*`` run: log.npz, summary.json, walk.png."""
-    from guide_diagram.evaluation import plots
-
     out_dir = Path(out_dir)
     write_npz_atomic(out_dir / LOG_FILE, _arrays(logs))
     write_json_atomic(out_dir / SUMMARY_FILE, summary)

@@ -18,10 +18,11 @@ from pydrake.systems.framework import EventStatus
 
 from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE, summarize
 from guide_diagram.log_format import LOG_PERIOD
-from guide_diagram.robot.walking import has_fallen
+from guide_diagram.robot.walking import has_fallen, simulate_walk
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
-from guide_diagram.sim.outputs import write_outputs, write_walk_outputs
+from guide_diagram.sim.outputs import write_outputs, write_text_atomic, write_walk_outputs
 from guide_diagram.sim.scenario import Scenario
+from guide_diagram.sim.visualization import local_meshcat
 from guide_diagram.world import terrain
 from guide_diagram.world.ground_truth import true_slope_log
 
@@ -103,8 +104,6 @@ def run(
     if scenario.walk_command:
         return _run_walk(scenario, duration, out_dir)
     if record is not None and meshcat is None:
-        from guide_diagram.sim.visualization import local_meshcat
-
         meshcat = local_meshcat()
     built = build_guide_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(built.diagram)
@@ -119,8 +118,6 @@ def run(
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
-        from guide_diagram.sim.outputs import write_text_atomic
-
         write_text_atomic(FilePath(record), meshcat.StaticHtml())
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
@@ -136,8 +133,6 @@ def _run_walk(
     scenario: Scenario, duration: float, out_dir: str | FilePath | None
 ) -> tuple[dict[str, np.ndarray], dict]:
     """The walking robot alone under a constant command (the ``walk-*`` scenarios)."""
-    from guide_diagram.robot.walking import simulate_walk
-
     scenario.validate()
     terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
     logs, summary = simulate_walk(

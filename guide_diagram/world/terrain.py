@@ -33,7 +33,7 @@ the renderer pays per-step pose updates for it.
 
 Ground truth for logs and tests (never fed to an estimator): :func:`height_at`,
 :func:`normal_at`, :func:`slope_at`, :func:`slope_ahead`, vectorised over numpy arrays.
-The slope convention is the estimator's (DESIGN.md, "Frames and conventions"): the unit
+The slope convention is the estimator's (docs/design.md, "Frames and signs"): the unit
 normal n_W rotated into the gravity-aligned heading frame H (yaw only),
 n_H = R_z(-heading) n_W, and
 

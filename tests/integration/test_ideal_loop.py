@@ -1,7 +1,7 @@
 """Closed loop with ``locomotion: ideal``: structure, the stop-force steady state in closed form.
 
 With the base tracking u exactly (eq. 4) on a straight path at v_nom and a force F opposing
-the motion, eq. (1) at steady state gives (DESIGN.md, issue 2):
+the motion, eq. (1) at steady state gives:
 
 - F >= d_N v_nom: the robot stops, with p_C (= p_B) a distance (F - d_N v_nom) / k_N behind
   p_R (the reference cannot move backwards and keeps its feedforward velocity v_nom);

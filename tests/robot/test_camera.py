@@ -179,8 +179,8 @@ STANDING_POSES = [
 
 def test_standing_robot_reads_true_slope():
     """The guide dog's own front camera, the robot posed standing parallel to the ground."""
-    from guide_diagram.sim.diagram import add_slope_estimator
     from guide_diagram.robot import model as robot
+    from guide_diagram.sim.diagram import add_slope_estimator
     from guide_diagram.world.terrain import normal_at
 
     builder = DiagramBuilder()

@@ -1,5 +1,5 @@
 """The full guide-dog diagram: both branches build, close without algebraic loops, connect
-every input port, log DESIGN.md's keys at 100 Hz, record Meshcat, reject bad scenarios
+every input port, log the log.npz keys at 100 Hz, record Meshcat, reject bad scenarios
 before simulating, and run deterministically.
 
 (test_ideal_loop.py covers the ideal loop without a user: closed forms of the stop-force
@@ -21,7 +21,7 @@ from guide_diagram.sim.diagram import build_guide_diagram
 from guide_diagram.sim.run import run
 from guide_diagram.sim.scenario import Scenario, load_scenario
 
-#: DESIGN.md's log.npz keys: N x 3 and N.
+#: The log.npz keys (guide_diagram.log_format): N x 3 and N.
 KEYS_N3 = ("p_B", "p_R", "p_C", "v_B", "u", "w_hat", "w_true")
 KEYS_N = ("t", "phi_hat", "phi_true", "c_k", "c_d", "tank", "storage")
 

@@ -20,7 +20,7 @@ from guide_diagram.world.slope_profile import SlopePoint
 
 
 def test_defaults_are_the_papers_values():
-    """DESIGN.md parameter table (paper Sec. V-VI)."""
+    """The parameter table of docs/design.md (paper Sec. V-VI)."""
     p = PolicyParams()
     assert (p.alpha0, p.alpha1, p.alpha2, p.alpha3) == (1.0, 1.0, 20.0, 0.5)
     a = AdmittanceParams()
