@@ -2,7 +2,7 @@
 
 The Interaction column (N) and the five Likert columns are built so that their level
 averages have the within-subject rank structure implied by the paper's Tables II-VII
-(``guide_diagram.study.stats.PAPER_RANK_SUMS``); ``guide-dog study analyze`` on the file
+(``guide_diagram.study.paper_data.PAPER_RANK_SUMS``); ``guide-dog study analyze`` on the file
 reproduces those tables to 4 decimals. Usage::
 
     python experiments/make_paper_rank_data.py [--seed 0] [--interaction-only] [--out FILE]
@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from guide_diagram.study import stats as study
+from guide_diagram import study
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "data" / "paper_rank_structure.csv"
 

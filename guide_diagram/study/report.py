@@ -2,7 +2,8 @@
 
 :func:`write_analysis` writes, into ``out_dir``:
 
-* ``friedman.json`` — :func:`guide_diagram.study.stats.analyze` (DESIGN.md format; NaN as null),
+* ``friedman.json`` — :func:`guide_diagram.study.stats.analyze_data`: per metric and
+  factor, the Friedman table, mean ranks and post-hoc p-values (NaN written as null),
 * ``descriptive.json`` — statistics and Shapiro–Wilk per test and per level,
 * ``tables.md`` — one Friedman table per metric laid out like the paper's Tables II–VII
   (Source, Sum Sq., d.f., Mean Sq., Chi-sq, p-value, W; 4 decimals), then the Nemenyi
@@ -11,6 +12,9 @@
   per level over the subjects' level averages (red medians, red-circle outliers), and
   brackets with ``*`` (post-hoc p < 0.05) or ``***`` (p < 0.0005). When nothing is
   significant the figure says so.
+
+matplotlib is imported (with the Agg backend) only when the figure is drawn, so that
+importing this module, or :mod:`guide_diagram.study`, stays light.
 """
 
 from __future__ import annotations
@@ -18,17 +22,18 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+from guide_diagram.study.data import StudyData, load_study_csv
+from guide_diagram.study.design import FACTORS, N_LEVELS, PATH_NAMES, level_labels
+from guide_diagram.study.stats import SIGNIFICANCE, analyze_data, describe_data, level_means
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from guide_diagram.study import stats as study  # noqa: E402
+if TYPE_CHECKING:
+    import matplotlib.pyplot as plt
 
 FACTOR_TITLES = {"path": "Path", "stiffness": "Stiffness", "damping": "Damping"}
 LEVEL_NAMES = {
-    "path": study.PATH_NAMES,
+    "path": PATH_NAMES,
     "stiffness": ("incr. downhill", "constant", "incr. uphill"),
     "damping": ("incr. downhill", "constant", "incr. uphill"),
 }
@@ -63,9 +68,9 @@ def friedman_markdown(metric: str, entry: dict) -> str:
         "| Source | Sum Sq. | d.f. | Mean Sq. | Chi-sq | p-value | W |",
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for f in study.FACTORS:
+    for f in FACTORS:
         e = entry[f]
-        star = " *" if math.isfinite(e["p"]) and e["p"] < study.SIGNIFICANCE else ""
+        star = " *" if math.isfinite(e["p"]) and e["p"] < SIGNIFICANCE else ""
         lines += [
             f"| {FACTOR_TITLES[f]}{star} | {_fmt(e['ss'])} | {e['df']} | {_fmt(e['ms'])} | "
             f"{_fmt(e['chi2'])} | {_fmt(e['p'])} | {_fmt(e['kendall_w'])} |",
@@ -83,10 +88,10 @@ def posthoc_markdown(metric: str, entry: dict) -> str:
         "| Factor | Mean ranks | Pair | p-value |",
         "|---|---|---|---:|",
     ]
-    for f in study.FACTORS:
+    for f in FACTORS:
         ranks = ", ".join(f"{k} {v:.4f}" for k, v in entry[f]["mean_ranks"].items())
         for pair, p in entry[f]["posthoc"].items():
-            mark = " *" if math.isfinite(p) and p < study.SIGNIFICANCE else ""
+            mark = " *" if math.isfinite(p) and p < SIGNIFICANCE else ""
             lines.append(f"| {FACTOR_TITLES[f]} | {ranks} | {pair} | {_fmt(p)}{mark} |")
     return "\n".join(lines)
 
@@ -112,29 +117,29 @@ def significant_pairs(result: dict) -> list[tuple[str, str]]:
     return [
         (m, f)
         for m, entry in result.items()
-        for f in study.FACTORS
-        if math.isfinite(entry[f]["p"]) and entry[f]["p"] < study.SIGNIFICANCE
+        for f in FACTORS
+        if math.isfinite(entry[f]["p"]) and entry[f]["p"] < SIGNIFICANCE
     ]
 
 
 def stars(p: float) -> str:
     """``***`` for p < 0.0005, ``*`` for p < 0.05, else empty (Fig. 5 legend)."""
-    if not math.isfinite(p) or p >= study.SIGNIFICANCE:
+    if not math.isfinite(p) or p >= SIGNIFICANCE:
         return ""
     return "***" if p < 0.0005 else "*"
 
 
-def _draw_panel(ax: plt.Axes, data: study.StudyData, metric: str, factor: str,
+def _draw_panel(ax: plt.Axes, data: StudyData, metric: str, factor: str,
                 entry: dict) -> None:
-    means = study.level_means(data.values[metric], factor)
-    labels = study.level_labels(factor)
+    means = level_means(data.values[metric], factor)
+    labels = level_labels(factor)
     ax.boxplot(
-        [means[:, j] for j in range(study.N_LEVELS)],
+        [means[:, j] for j in range(N_LEVELS)],
         medianprops={"color": "red"},
         flierprops={"marker": "o", "markeredgecolor": "red", "markerfacecolor": "none"},
     )
     ax.set_xticks(
-        range(1, study.N_LEVELS + 1),
+        range(1, N_LEVELS + 1),
         [f"{lab}\n{name}" for lab, name in zip(labels, LEVEL_NAMES[factor], strict=True)],
     )
     low, high = float(means.min()), float(means.max())
@@ -156,8 +161,13 @@ def _draw_panel(ax: plt.Axes, data: study.StudyData, metric: str, factor: str,
     ax.set_ylabel(METRIC_UNITS.get(metric, "Likert 1-5 (level mean)"))
 
 
-def plot_boxplots(data: study.StudyData, result: dict, path: Path) -> None:
+def plot_boxplots(data: StudyData, result: dict, path: Path) -> None:
     """``boxplots.png`` (Fig. 5), or a figure saying that no pair is significant."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     pairs = significant_pairs(result)
     if not pairs:
         fig, ax = plt.subplots(figsize=(5, 2))
@@ -186,14 +196,14 @@ def write_analysis(
     raising (listed in ``tables.md`` and ``descriptive.json``).
 
     Raises:
-        ValueError: for invalid data (see :func:`guide_diagram.study.stats.load_study_csv`).
+        ValueError: for invalid data (see :func:`guide_diagram.study.data.load_study_csv`).
     """
-    data = study.load_study_csv(csv_path, drop_incomplete)
-    result = study.analyze_data(data)
+    data = load_study_csv(csv_path, drop_incomplete)
+    result = analyze_data(data)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_json(result, out / "friedman.json")
-    write_json(study.describe_data(data), out / "descriptive.json")
+    write_json(describe_data(data), out / "descriptive.json")
     (out / "tables.md").write_text(tables_markdown(result, str(csv_path), data.dropped))
     plot_boxplots(data, result, out / "boxplots.png")
     return result

@@ -13,21 +13,26 @@ Levels of B (stiffness) and C (damping): 0 = policy D (eq. 3), 1 = N (constant),
 2 = U (eq. 2). The user stops about 20 s into each trial for 3 s (Sec. VI-C).
 ``guide_diagram/scenarios/study-test-N.yaml`` are written from this module by
 ``experiments/make_study_scenarios.py`` (a test checks they agree).
+
+The 27 level combinations of the full factorial design get scenarios too
+(:func:`design_scenario`): those of Table I are the ``study-test-N`` scenarios, the others
+take the path of the L9 test with the same Path level and their own policy letters.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from guide_diagram.control.admittance import AdmittanceParams
 from guide_diagram.control.path_config import Arc, Line, PathConfig
 from guide_diagram.sim.scenario import Scenario
-from guide_diagram.study.stats import l9_design
+from guide_diagram.study.design import PATH_NAMES, POLICY_LETTERS, StudyTest, l9_design
 from guide_diagram.world.human import HumanEvent, HumanParams
 from guide_diagram.world.terrain import TerrainParams
 
-POLICY_OF_LEVEL = ("D", "N", "U")
-PATH_NAMES = ("downhill", "curve", "uphill")
+#: Stiffness / damping level -> policy letter (0 = D, eq. 3; 1 = N; 2 = U, eq. 2).
+POLICY_OF_LEVEL = POLICY_LETTERS
 #: When the user stops and for how long [s] (Sec. VI-C: "about 20 seconds ... 3 seconds").
 STOP_TIME = 20.0
 STOP_DURATION = 3.0
@@ -84,6 +89,33 @@ def study_scenario(test: int, locomotion: str = "trot") -> Scenario:
             enabled=True,
             events=[HumanEvent(kind="stop", start=STOP_TIME, duration=STOP_DURATION)],
         ),
+    )
+
+
+def design_scenario(test: StudyTest, locomotion: str = "trot") -> Scenario:
+    """The :class:`~guide_diagram.sim.scenario.Scenario` of a (path, stiffness, damping) level.
+
+    The combinations of Table I give ``study_scenario(N)`` itself; the others take the
+    scenario of the L9 test with the same path (path, start pose, terrain, user stop)
+    and set the stiffness and damping policy letters of their levels.
+    """
+    l9 = l9_design()
+    key = (test.path, test.stiffness, test.damping)
+    for t in l9:
+        if (t.path, t.stiffness, t.damping) == key:
+            return study_scenario(t.test, locomotion)
+    same_path = next((t for t in l9 if t.path == test.path), None)
+    if same_path is None:
+        raise ValueError(f"test.path must be 0, 1 or 2 (got {test.path})")
+    for name in ("stiffness", "damping"):
+        if getattr(test, name) not in (0, 1, 2):
+            raise ValueError(f"test.{name} must be 0, 1 or 2 (got {getattr(test, name)})")
+    scenario = study_scenario(same_path.test, locomotion)
+    return dataclasses.replace(
+        scenario,
+        name=f"study-{test.label}",
+        stiffness_policy=POLICY_LETTERS[test.stiffness],
+        damping_policy=POLICY_LETTERS[test.damping],
     )
 
 

@@ -1,9 +1,8 @@
-"""Tests of the simulated study runner: rows as trials finish, resume, failures, dask, CLI."""
+"""Tests of the simulated study runner: rows as trials finish, resume, settings, analysis, CLI."""
 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import os
 
@@ -11,8 +10,11 @@ import numpy as np
 import pytest
 
 from guide_diagram import cli
-from guide_diagram.study import stats as study
+from guide_diagram.study import data as study_data
+from guide_diagram.study import executor as study_executor
 from guide_diagram.study import run as study_run
+from guide_diagram.study import stats as study_stats
+from guide_diagram.study import trials as study_trials
 
 # pydrake is imported inside the tests only: the spawned workers import this module to
 # find fake_trial and faulty_trial, and should start quickly.
@@ -21,7 +23,7 @@ from guide_diagram.study import run as study_run
 # Module level, so the spawned workers can import them by name.
 
 
-def fake_trial(spec: study_run.TrialSpec) -> dict:
+def fake_trial(spec: study_trials.TrialSpec) -> dict:
     """A row with numbers computed from the spec, without simulating."""
     value = spec.human["mass"] + 0.1 * spec.test
     summary = {
@@ -30,13 +32,13 @@ def fake_trial(spec: study_run.TrialSpec) -> dict:
         "fell": False, "stop_time": 1.0, "resume_time": None, "simulated_time": 52.0,
         "wall_time_s": 0.001,
     }
-    row = study_run.summary_row(spec, summary)
+    row = study_trials.summary_row(spec, summary)
     row["trial_time_s"] = 0.001
     row["worker"] = str(os.getpid())
     return row
 
 
-def faulty_trial(spec: study_run.TrialSpec) -> dict:
+def faulty_trial(spec: study_trials.TrialSpec) -> dict:
     """S01's test 2 raises, its test 5 kills the worker process, the others are fake."""
     if (spec.subject, spec.test) == ("S01", 2):
         raise RuntimeError("injected failure")
@@ -54,84 +56,7 @@ def _by_key(rows) -> dict[tuple[str, int], dict[str, str]]:
     return {(r["subject"], int(r["test"])): r for r in rows}
 
 
-# ------------------------------------------------------------- participants, scenarios
-
-
-def test_participants_are_deterministic_per_seed_and_inside_their_ranges():
-    from guide_diagram.world.human import PARTICIPANT_RANGES
-
-    a = study_run.participant_parameters(0, 1)
-    assert a == study_run.participant_parameters(0, 1)
-    assert a != study_run.participant_parameters(0, 2)
-    assert a != study_run.participant_parameters(1, 1)
-    assert set(a) == set(PARTICIPANT_RANGES)
-    for name, (lo, hi) in PARTICIPANT_RANGES.items():
-        assert lo <= a[name] <= hi
-
-
-def test_trial_specs_run_participant_by_participant_with_one_parameter_set_each():
-    specs = study_run.trial_specs("l9", 2, seed=7, locomotion="ideal", duration=None)
-    assert [(s.subject, s.test) for s in specs] == [
-        (f"S0{p}", t) for p in (1, 2) for t in range(1, 10)
-    ]
-    assert all(s.human == specs[0].human for s in specs[:9])
-    assert specs[9].human == study_run.participant_parameters(7, 2) != specs[0].human
-    assert len({s.seed for s in specs}) == 18
-    assert [(s.path, s.stiffness, s.damping) for s in specs[:9]] == [
-        (t.path, t.stiffness, t.damping) for t in study.l9_design()
-    ]
-
-
-def test_design_scenarios_of_the_full_factorial():
-    from guide_diagram.study.scenarios import study_path, study_scenario
-
-    l9 = {(t.path, t.stiffness, t.damping): t.test for t in study.l9_design()}
-    full = study_run.design_tests("full")
-    assert len({t.label for t in full}) == 27
-    for t in full:
-        sc = study_run.design_scenario(t, "ideal")
-        key = (t.path, t.stiffness, t.damping)
-        if key in l9:
-            assert sc == study_scenario(l9[key], "ideal")
-        path, start = study_path(t.path)
-        assert sc.path == path and sc.start_pose == start
-        assert (sc.stiffness_policy, sc.damping_policy) == (
-            "DNU"[t.stiffness], "DNU"[t.damping]
-        )
-        assert sc.locomotion == "ideal"
-        sc.validate()
-    with pytest.raises(ValueError, match="design must be one of"):
-        study_run.design_tests("l27")
-
-
-def test_trial_scenario_carries_the_participant_and_the_trial_seed():
-    from guide_diagram.study.scenarios import study_scenario
-
-    spec = study_run.trial_specs("full", 1, seed=3, locomotion="trot", duration=5.0)[13]
-    sc = study_run.trial_scenario(spec)
-    for name, value in spec.human.items():
-        assert getattr(sc.human, name) == value
-    assert sc.human.events == study_scenario(1).human.events  # the user's stop is kept
-    assert sc.seed == sc.slope.seed == sc.camera.noise_seed == spec.seed
-    assert (sc.stiffness_policy, sc.damping_policy) == (
-        spec.study_test.stiffness_policy, spec.study_test.damping_policy
-    )
-
-
-def test_fallen_and_failed_rows():
-    spec = study_run.trial_specs("l9", 1, 0, "trot", None)[0]
-    fallen = study_run.summary_row(spec, {"interaction": 12.0, "fell": True, "max_force": 80.0})
-    cells = dict(zip(study_run.TRIAL_COLUMNS, study_run.format_row(fallen), strict=True))
-    assert (cells["fell"], cells["error"], cells["interaction"]) == ("true", "", "")
-    assert cells["max_force"] == "80.0" and cells["label"] == "A0B0C0"
-    failed = study_run.failed_row(spec, RuntimeError("bad\nthing"))
-    cells = dict(zip(study_run.TRIAL_COLUMNS, study_run.format_row(failed), strict=True))
-    assert cells["error"] == "RuntimeError: bad thing" and cells["interaction"] == ""
-    with pytest.raises(ValueError, match="unknown column"):
-        study_run.format_row({"subject": "S01", "colour": 1})
-
-
-# ------------------------------------------------------------------- the local runner
+# ---------------------------------------------------------------------- run_study
 
 
 def test_rows_are_written_as_trials_finish(tmp_path):
@@ -149,20 +74,20 @@ def test_rows_are_written_as_trials_finish(tmp_path):
     assert (result.ran, result.skipped, result.failed) == (18, 0, 0)
     rows = _by_key(_rows(tmp_path / "trials.csv"))
     assert len(rows) == 18
-    mass = study_run.participant_parameters(5, 2)["mass"]
+    mass = study_trials.participant_parameters(5, 2)["mass"]
     assert float(rows[("S02", 4)]["interaction"]) == pytest.approx(mass + 0.4)
     assert rows[("S02", 4)]["label"] == "A1B1C0"
     settings = json.loads((tmp_path / "study.json").read_text())
     assert settings == {"design": "l9", "seed": 5, "locomotion": "ideal",
                         "duration": None, "participants": 2}
     # The file is a study CSV: analyze reads it (interaction only).
-    data = study.load_study_csv(tmp_path / "trials.csv")
+    data = study_data.load_study_csv(tmp_path / "trials.csv")
     assert set(data.values) == {"interaction"} and data.subjects == ("S01", "S02")
 
 
 def test_rerun_skips_done_rows_and_repairs_a_cut_last_line(tmp_path, monkeypatch):
     kwargs = dict(seed=1, workers=1, locomotion="ideal", progress=False, trial_fn=fake_trial)
-    monkeypatch.setattr(study_run, "MAX_TRIALS_PER_WORKER", 4)
+    monkeypatch.setattr(study_executor, "MAX_TRIALS_PER_WORKER", 4)
     first = study_run.run_study(tmp_path, participants=1, **kwargs)
     assert first.ran == 9
     path = tmp_path / "trials.csv"
@@ -194,35 +119,12 @@ def test_rerun_with_other_settings_is_refused(tmp_path):
         study_run.run_study(tmp_path, seed=1, locomotion="ideal", **kwargs)
 
 
-def test_failed_and_crashed_trials_are_recorded_and_the_others_complete(tmp_path):
-    result = study_run.run_study(
-        tmp_path, participants=3, seed=0, workers=2, locomotion="ideal",
-        progress=False, trial_fn=faulty_trial,
-    )
-    assert (result.ran, result.failed) == (27, 2)
-    rows = _by_key(_rows(tmp_path / "trials.csv"))
-    assert len(rows) == 27
-    assert rows[("S01", 2)]["error"] == "RuntimeError: injected failure"
-    assert "worker process died" in rows[("S01", 5)]["error"]
-    assert rows[("S01", 5)]["interaction"] == ""
-    ok = [r for k, r in rows.items() if k not in {("S01", 2), ("S01", 5)}]
-    assert all(r["error"] == "" and r["interaction"] != "" for r in ok)
-    # study analyze needs --drop-incomplete on such a file, and then leaves S01 out.
-    with pytest.raises(ValueError, match="interaction"):
-        study.analyze(tmp_path / "trials.csv")
-    data = study.load_study_csv(tmp_path / "trials.csv", drop_incomplete=True)
-    assert data.subjects == ("S02", "S03") and set(data.dropped) == {"S01"}
-    code = cli.main(["study", "analyze", str(tmp_path / "trials.csv"), "--out",
-                     str(tmp_path / "analysis"), "--drop-incomplete"])
-    assert code == 0 and (tmp_path / "analysis" / "friedman.json").exists()
-
-
 def test_analyze_trials_matches_study_analyze_on_l9_and_reads_the_full_design(tmp_path):
     kwargs = dict(participants=3, seed=2, workers=2, locomotion="ideal", progress=False,
                   trial_fn=fake_trial)
     study_run.run_study(tmp_path / "l9", **kwargs)
     mine = study_run.analyze_trials(tmp_path / "l9" / "trials.csv")
-    theirs = study.analyze(tmp_path / "l9" / "trials.csv")["interaction"]
+    theirs = study_stats.analyze(tmp_path / "l9" / "trials.csv")["interaction"]
     assert json.dumps(mine["interaction"], sort_keys=True) == json.dumps(theirs, sort_keys=True)
     study_run.run_study(tmp_path / "full", design="full", **kwargs)
     full = study_run.analyze_trials(tmp_path / "full" / "trials.csv")
@@ -234,48 +136,6 @@ def test_analyze_trials_matches_study_analyze_on_l9_and_reads_the_full_design(tm
         assert [ranks[f"{prefix}{j}"] for j in range(3)] == [1.0, 2.0, 3.0]
     with pytest.raises(ValueError, match="not in design l9"):
         study_run.analyze_trials(tmp_path / "full" / "trials.csv", design="l9")
-
-
-# --------------------------------------------------------------- real (short) trials
-
-
-def test_trials_are_deterministic_and_use_the_participant():
-    spec_1, spec_2 = (
-        study_run.trial_specs("l9", 2, seed=0, locomotion="ideal", duration=2.0)[i]
-        for i in (3, 12)  # test 4 of S01 and of S02
-    )
-    a, b = study_run.run_trial(spec_1), study_run.run_trial(spec_1)
-    assert a["error"] == "" and not a["fell"]
-    assert a["interaction"] == b["interaction"] and a["max_force"] == b["max_force"]
-    assert a["simulated_time"] == pytest.approx(2.0)
-    other = study_run.run_trial(spec_2)
-    assert other["error"] == "" and other["interaction"] != a["interaction"]
-
-
-def test_an_impossible_parameter_fails_only_its_trial():
-    spec = study_run.trial_specs("l9", 1, 0, "ideal", 1.0)[0]
-    bad = dataclasses.replace(spec, human={**spec.human, "mass": -1.0})
-    row = study_run.run_trial(bad)
-    assert "human.mass" in row["error"] and row.get("interaction") is None
-    assert row["worker_max_rss_mb"] > 0
-
-
-def test_dask_local_cluster_gives_the_rows_of_in_process_trials(tmp_path):
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
-        result = study_run.run_study(
-            tmp_path, participants=1, seed=0, dask_address=cluster.scheduler_address,
-            locomotion="ideal", duration=1.0, progress=False,
-        )
-    assert (result.ran, result.failed) == (9, 0)
-    rows = _by_key(_rows(tmp_path / "trials.csv"))
-    assert len(rows) == 9
-    assert len({r["worker"] for r in rows.values()}) >= 1
-    spec = study_run.trial_specs("l9", 1, 0, "ideal", 1.0)[6]
-    here = study_run.run_trial(spec)
-    assert float(rows[("S01", 7)]["interaction"]) == here["interaction"]
 
 
 # ------------------------------------------------------------------------ CLI errors
@@ -301,14 +161,6 @@ def test_cli_parser_rejects_unknown_choices_and_missing_out(tmp_path, args):
     with pytest.raises(SystemExit) as e:
         cli.main(["study", "run", *args, *out])
     assert e.value.code == 2
-
-
-def test_cli_unreachable_dask_scheduler(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(study_run, "DASK_CONNECT_TIMEOUT", "1s")
-    code = cli.main(["study", "run", "--participants", "1", "--dask", "tcp://127.0.0.1:9",
-                     "--out", str(tmp_path)])
-    assert code == 2
-    assert "dask_address: cannot connect" in capsys.readouterr().err
 
 
 @pytest.mark.slow

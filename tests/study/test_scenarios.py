@@ -1,4 +1,5 @@
-"""The nine study trials (Table I) as scenarios: generated files, policies, paths on the slope."""
+"""The study trials as scenarios: Table I's nine (generated files, policies, paths on the
+slope) and the 27 level combinations of the full factorial."""
 
 from __future__ import annotations
 
@@ -8,18 +9,19 @@ import math
 import numpy as np
 import pytest
 
-from guide_diagram.world import terrain
-from guide_diagram.sim.scenario import SCENARIO_DIR, Scenario, load_scenario
 from guide_diagram.control.path_config import Arc, Line
-from guide_diagram.study.stats import l9_design
+from guide_diagram.sim.scenario import SCENARIO_DIR, Scenario, load_scenario
+from guide_diagram.study.design import design_tests, l9_design
 from guide_diagram.study.scenarios import (
     POLICY_OF_LEVEL,
     STOP_DURATION,
     STOP_TIME,
+    design_scenario,
     scenario_yaml,
     study_path,
     study_scenario,
 )
+from guide_diagram.world import terrain
 
 TESTS = range(1, 10)
 DESIGN = {t.test: t for t in l9_design()}
@@ -142,6 +144,26 @@ def test_a1_is_a_half_turn_across_the_slope():
     assert arc.theta_end > arc.theta_start  # counter-clockwise: a left turn
     path = path_config.build()
     assert path.pose_at(path.length)[2] == pytest.approx(math.pi)  # back the way it came
+
+
+def test_design_scenarios_of_the_full_factorial():
+    l9 = {(t.path, t.stiffness, t.damping): t.test for t in l9_design()}
+    full = design_tests("full")
+    assert len({t.label for t in full}) == 27
+    for t in full:
+        sc = design_scenario(t, "ideal")
+        key = (t.path, t.stiffness, t.damping)
+        if key in l9:
+            assert sc == study_scenario(l9[key], "ideal")
+        path, start = study_path(t.path)
+        assert sc.path == path and sc.start_pose == start
+        assert (sc.stiffness_policy, sc.damping_policy) == (
+            "DNU"[t.stiffness], "DNU"[t.damping]
+        )
+        assert sc.locomotion == "ideal"
+        sc.validate()
+    with pytest.raises(ValueError, match="design must be one of"):
+        design_tests("l27")
 
 
 def test_bad_levels_and_tests_are_rejected():

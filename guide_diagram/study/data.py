@@ -1,0 +1,248 @@
+"""Study data: the CSV format, its validation, and writing it back.
+
+A study CSV has one row per (subject, test) with the columns :data:`CSV_COLUMNS`:
+``subject`` (any non-empty id), ``test`` (1–9, the tests of Table I), the five
+questionnaire answers :data:`LIKERT_METRICS` (integers 1–5) and ``interaction`` (the
+trial's mean handle-force norm, N). Other columns are ignored, so the ``trials.csv`` of a
+simulated study reads as study data. Every subject needs all nine tests.
+
+Choices where the paper is silent:
+
+* A questionnaire (or interaction) column that is entirely empty is skipped (a simulated
+  study fills only ``interaction``); a partially empty one (empty or ``nan`` cells) is an
+  error, or, with ``drop_incomplete=True``, the subjects concerned are left out.
+* Likert answers may be written ``3`` or ``3.0``; anything else non-integral is an error.
+  ``interaction`` (mean force norm, N) must be finite and >= 0.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+LIKERT_METRICS: tuple[str, ...] = (
+    "control", "fatigue", "safety", "aggressiveness", "frustration",
+)
+METRICS: tuple[str, ...] = (*LIKERT_METRICS, "interaction")
+CSV_COLUMNS: tuple[str, ...] = ("subject", "test", *METRICS)
+
+
+@dataclass(frozen=True)
+class StudyData:
+    """Validated study data: ``values[metric]`` is (n_subjects, 9), column t-1 = test t.
+
+    Metrics whose column was entirely empty are absent from ``values``; ``dropped``
+    lists the incomplete subjects left out (``load_study_csv(drop_incomplete=True)``).
+    """
+
+    subjects: tuple[str, ...]
+    values: dict[str, np.ndarray]
+    source: str = "<memory>"
+    dropped: dict[str, str] = field(default_factory=dict)  # subject -> why it was left out
+
+
+def _cell_error(path: str, line: int, column: str, message: str) -> ValueError:
+    return ValueError(f"{path}: line {line}, column '{column}': {message}")
+
+
+def _parse_int(text: str) -> int | None:
+    """Integer value of ``"3"`` or ``"3.0"``; None when the text is not an integer."""
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    if not math.isfinite(value) or value != int(value):
+        return None
+    return int(value)
+
+
+def _parse_metric(path: str, line: int, metric: str, text: str) -> float:
+    if metric in LIKERT_METRICS:
+        value = _parse_int(text)
+        if value is None or not 1 <= value <= 5:
+            raise _cell_error(
+                path, line, metric, f"Likert answer must be an integer 1-5, got {text!r}"
+            )
+        return float(value)
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value < 0.0:
+        raise _cell_error(
+            path, line, metric, f"interaction must be a finite number >= 0 (N), got {text!r}"
+        )
+    return value
+
+
+def _read_rows(path: str) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
+    """Header column index and (line number, stripped fields) of the non-blank rows."""
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            raise ValueError(f"{path}: empty file, expected a header {','.join(CSV_COLUMNS)}")
+        names = [h.strip() for h in header]
+        duplicated = sorted({n for n in names if names.count(n) > 1 and n})
+        if duplicated:
+            raise ValueError(f"{path}: line 1: duplicate column(s) {duplicated}")
+        missing = [c for c in CSV_COLUMNS if c not in names]
+        if missing:
+            raise ValueError(
+                f"{path}: line 1: missing column(s) {missing}; required {list(CSV_COLUMNS)}"
+            )
+        rows = []
+        for fields in reader:
+            if not any(x.strip() for x in fields):
+                continue
+            if len(fields) != len(names):
+                raise ValueError(
+                    f"{path}: line {reader.line_num}: {len(fields)} fields, "
+                    f"the header has {len(names)}"
+                )
+            rows.append((reader.line_num, [x.strip() for x in fields]))
+    return {n: i for i, n in enumerate(names)}, rows
+
+
+def _index_rows(
+    path: str, col: dict[str, int], rows: list[tuple[int, list[str]]]
+) -> dict[tuple[str, int], tuple[int, list[str]]]:
+    """(subject, test) -> (line, fields), checking subject, test and duplicates."""
+    cells: dict[tuple[str, int], tuple[int, list[str]]] = {}
+    for line, fields in rows:
+        subject, test_text = fields[col["subject"]], fields[col["test"]]
+        if not subject:
+            raise _cell_error(path, line, "subject", "empty subject id")
+        test = _parse_int(test_text)
+        if test is None or not 1 <= test <= 9:
+            raise _cell_error(
+                path, line, "test", f"unknown test {test_text!r}, tests are 1-9 (Table I)"
+            )
+        if (subject, test) in cells:
+            first = cells[(subject, test)][0]
+            raise _cell_error(
+                path, line, "test",
+                f"duplicate (subject {subject!r}, test {test}), first given on line {first}",
+            )
+        cells[(subject, test)] = (line, fields)
+    return cells
+
+
+def _is_missing(text: str) -> bool:
+    """An empty cell, or ``nan`` / ``NA`` (what a crashed simulated trial may leave)."""
+    return text == "" or text.lower() in ("nan", "na")
+
+
+def _lines_of(subject: str, cells: Mapping[tuple[str, int], tuple[int, list[str]]]) -> list:
+    return sorted(line for (s, _), (line, _) in cells.items() if s == subject)
+
+
+def _incomplete_subjects(
+    path: str, subjects: list[str], cells: Mapping[tuple[str, int], tuple[int, list[str]]],
+    columns: Mapping[str, int], drop: bool,
+) -> dict[str, str]:
+    """Subjects missing a test or a value of a metric that has data: subject -> reason.
+
+    Raises (unless ``drop``) on the first such subject or partially empty column.
+    """
+    reasons: dict[str, str] = {}
+    for s in subjects:
+        missing = [t for t in range(1, 10) if (s, t) not in cells]
+        if missing and not drop:
+            raise ValueError(
+                f"{path}: column 'test': subject {s!r} (lines {_lines_of(s, cells)}) is "
+                f"missing test(s) {missing}; every subject needs tests 1-9"
+            )
+        if missing:
+            reasons[s] = f"missing test(s) {missing}"
+    for metric in METRICS:
+        empty = sorted(
+            (line, s) for (s, _), (line, f) in cells.items() if _is_missing(f[columns[metric]])
+        )
+        if not empty or len(empty) == len(cells):
+            continue
+        if not drop:
+            raise ValueError(
+                f"{path}: column '{metric}': empty on line(s) {[x for x, _ in empty]}; a "
+                "metric column must be either complete or entirely empty"
+            )
+        for line, s in empty:
+            reasons.setdefault(s, f"empty '{metric}' on line {line}")
+    return reasons
+
+
+def _metric_matrix(
+    path: str, metric: str, column: int, subjects: Sequence[str],
+    cells: Mapping[tuple[str, int], tuple[int, list[str]]],
+) -> np.ndarray | None:
+    """(n_subjects, 9) values of one metric, None when its column is entirely empty."""
+    if all(_is_missing(f[column]) for _, f in cells.values()):
+        return None
+    out = np.empty((len(subjects), 9))
+    for i, s in enumerate(subjects):
+        for t in range(1, 10):
+            line, fields = cells[(s, t)]
+            out[i, t - 1] = _parse_metric(path, line, metric, fields[column])
+    return out
+
+
+def load_study_csv(path: str | Path, drop_incomplete: bool = False) -> StudyData:
+    """Read and validate a study CSV (format: module docstring); extra columns are ignored.
+
+    Args:
+        path: the CSV file.
+        drop_incomplete: leave out (listed in ``StudyData.dropped``) the subjects with a
+            missing test or a missing value (empty, ``nan``) of a metric that has data,
+            instead of raising; for simulated studies with failed trials.
+
+    Raises:
+        ValueError: naming the file, the line (1-based, the header is line 1) and the
+            column, for missing columns, unknown tests, duplicate or missing
+            (subject, test) pairs, Likert answers that are not integers 1–5, a
+            non-numeric or negative interaction, a partially empty metric column,
+            fewer than 2 (complete) subjects, or no metric with data.
+    """
+    path = str(path)
+    col, rows = _read_rows(path)
+    cells = _index_rows(path, col, rows)
+    subjects = list(dict.fromkeys(s for s, _ in cells))
+    dropped = _incomplete_subjects(path, subjects, cells, col, drop_incomplete)
+    kept = [s for s in subjects if s not in dropped]
+    if len(kept) < 2:
+        raise ValueError(
+            f"{path}: column 'subject': {len(kept)} subject(s) found"
+            + (f" after dropping {len(dropped)} incomplete" if dropped else "")
+            + ", the Friedman test needs at least 2"
+        )
+    kept_cells = {key: v for key, v in cells.items() if key[0] in kept}
+    values = {}
+    for metric in METRICS:
+        matrix = _metric_matrix(path, metric, col[metric], kept, kept_cells)
+        if matrix is not None:
+            values[metric] = matrix
+    if not values:
+        raise ValueError(f"{path}: every metric column {list(METRICS)} is empty")
+    return StudyData(tuple(kept), values, path, dropped)
+
+
+def write_study_csv(data: StudyData, path: str | Path) -> None:
+    """Write ``data`` in the study CSV format; absent metrics become empty columns."""
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(CSV_COLUMNS)
+        for i, s in enumerate(data.subjects):
+            for t in range(1, 10):
+                row: list[str | int] = [s, t]
+                for m in METRICS:
+                    if m not in data.values:
+                        row.append("")
+                    elif m in LIKERT_METRICS:
+                        row.append(int(data.values[m][i, t - 1]))
+                    else:
+                        row.append(f"{data.values[m][i, t - 1]:.6f}")
+                writer.writerow(row)

@@ -1,0 +1,129 @@
+"""Tests of one study trial: participants, seeds, specs, scenarios, rows, trials.csv."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from guide_diagram.study import design as study_design
+from guide_diagram.study import trials as study_trials
+
+# ------------------------------------------------------------ participants, seeds, rows
+
+
+def test_participants_are_deterministic_per_seed_and_inside_their_ranges():
+    from guide_diagram.world.human import PARTICIPANT_RANGES
+
+    a = study_trials.participant_parameters(0, 1)
+    assert a == study_trials.participant_parameters(0, 1)
+    assert a != study_trials.participant_parameters(0, 2)
+    assert a != study_trials.participant_parameters(1, 1)
+    assert set(a) == set(PARTICIPANT_RANGES)
+    for name, (lo, hi) in PARTICIPANT_RANGES.items():
+        assert lo <= a[name] <= hi
+
+
+def test_trial_specs_run_participant_by_participant_with_one_parameter_set_each():
+    specs = study_trials.trial_specs("l9", 2, seed=7, locomotion="ideal", duration=None)
+    assert [(s.subject, s.test) for s in specs] == [
+        (f"S0{p}", t) for p in (1, 2) for t in range(1, 10)
+    ]
+    assert all(s.human == specs[0].human for s in specs[:9])
+    assert specs[9].human == study_trials.participant_parameters(7, 2) != specs[0].human
+    assert len({s.seed for s in specs}) == 18
+    assert [(s.path, s.stiffness, s.damping) for s in specs[:9]] == [
+        (t.path, t.stiffness, t.damping) for t in study_design.l9_design()
+    ]
+
+
+def test_trial_scenario_carries_the_participant_and_the_trial_seed():
+    from guide_diagram.study.scenarios import study_scenario
+
+    spec = study_trials.trial_specs("full", 1, seed=3, locomotion="trot", duration=5.0)[13]
+    sc = study_trials.trial_scenario(spec)
+    for name, value in spec.human.items():
+        assert getattr(sc.human, name) == value
+    assert sc.human.events == study_scenario(1).human.events  # the user's stop is kept
+    assert sc.seed == sc.slope.seed == sc.camera.noise_seed == spec.seed
+    assert (sc.stiffness_policy, sc.damping_policy) == (
+        spec.study_test.stiffness_policy, spec.study_test.damping_policy
+    )
+
+
+def test_fallen_and_failed_rows():
+    spec = study_trials.trial_specs("l9", 1, 0, "trot", None)[0]
+    fallen = study_trials.summary_row(spec, {"interaction": 12.0, "fell": True, "max_force": 80.0})
+    cells = dict(zip(study_trials.TRIAL_COLUMNS, study_trials.format_row(fallen), strict=True))
+    assert (cells["fell"], cells["error"], cells["interaction"]) == ("true", "", "")
+    assert cells["max_force"] == "80.0" and cells["label"] == "A0B0C0"
+    failed = study_trials.failed_row(spec, RuntimeError("bad\nthing"))
+    cells = dict(zip(study_trials.TRIAL_COLUMNS, study_trials.format_row(failed), strict=True))
+    assert cells["error"] == "RuntimeError: bad thing" and cells["interaction"] == ""
+    with pytest.raises(ValueError, match="unknown column"):
+        study_trials.format_row({"subject": "S01", "colour": 1})
+
+
+def test_subject_ids_and_trial_seeds():
+    assert [study_trials.subject_id(p) for p in (1, 12, 123)] == ["S01", "S12", "S123"]
+    seed = study_trials.trial_seed(0, 1, 4)
+    assert seed == study_trials.trial_seed(0, 1, 4) and 0 <= seed < 2**31
+    assert len({study_trials.trial_seed(0, p, t) for p in (1, 2) for t in (1, 2)}) == 4
+
+
+def test_trial_writer_and_read_trials(tmp_path):
+    spec = study_trials.trial_specs("l9", 1, 0, "ideal", None)[0]
+    path = tmp_path / "trials.csv"
+    with study_trials.TrialWriter(path) as writer:
+        writer.write(study_trials.summary_row(spec, {"interaction": 3.5, "fell": False}))
+    with study_trials.TrialWriter(path) as writer:  # appends, without a second header
+        writer.write(study_trials.failed_row(spec, "boom"))
+    rows = study_trials.read_trials(path)
+    assert [(r["subject"], r["test"], r["interaction"], r["error"]) for r in rows] == [
+        ("S01", "1", "3.5", ""), ("S01", "1", "", "boom")]
+    path.write_text(path.read_text()[:-5])  # a row cut short by a crash is dropped
+    assert len(study_trials.read_trials(path)) == 1
+    path.write_text("subject,test\nS01,1\n")
+    with pytest.raises(ValueError, match="line 1: the columns are not those"):
+        study_trials.read_trials(path)
+
+
+def test_check_settings_writes_study_json_and_refuses_other_results(tmp_path):
+    settings = {"design": "l9", "seed": 0, "locomotion": "ideal", "duration": None,
+                "participants": 2}
+    study_trials.check_settings(tmp_path, settings)
+    assert json.loads((tmp_path / "study.json").read_text()) == settings
+    # Without rows in trials.csv, other settings simply replace the old ones.
+    study_trials.check_settings(tmp_path, {**settings, "seed": 1})
+    spec = study_trials.trial_specs("l9", 1, 1, "ideal", None)[0]
+    with study_trials.TrialWriter(tmp_path / "trials.csv") as writer:
+        writer.write(study_trials.failed_row(spec, "x"))
+    with pytest.raises(ValueError, match=r"seed=1.*seed=2"):
+        study_trials.check_settings(tmp_path, {**settings, "seed": 2})
+    study_trials.check_settings(tmp_path, {**settings, "seed": 1, "participants": 1})
+    assert json.loads((tmp_path / "study.json").read_text())["participants"] == 2
+
+
+# --------------------------------------------------------------- real (short) trials
+
+
+def test_trials_are_deterministic_and_use_the_participant():
+    spec_1, spec_2 = (
+        study_trials.trial_specs("l9", 2, seed=0, locomotion="ideal", duration=2.0)[i]
+        for i in (3, 12)  # test 4 of S01 and of S02
+    )
+    a, b = study_trials.run_trial(spec_1), study_trials.run_trial(spec_1)
+    assert a["error"] == "" and not a["fell"]
+    assert a["interaction"] == b["interaction"] and a["max_force"] == b["max_force"]
+    assert a["simulated_time"] == pytest.approx(2.0)
+    other = study_trials.run_trial(spec_2)
+    assert other["error"] == "" and other["interaction"] != a["interaction"]
+
+
+def test_an_impossible_parameter_fails_only_its_trial():
+    spec = study_trials.trial_specs("l9", 1, 0, "ideal", 1.0)[0]
+    bad = dataclasses.replace(spec, human={**spec.human, "mass": -1.0})
+    row = study_trials.run_trial(bad)
+    assert "human.mass" in row["error"] and row.get("interaction") is None
+    assert row["worker_max_rss_mb"] > 0
