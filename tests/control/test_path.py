@@ -1,4 +1,5 @@
-"""Tests of guide_diagram.control.path: structure first, then the maths of Sec. IV-C over grids."""
+"""Tests of guide_diagram.control.path: the maths of Sec. IV-C over grids (one segment's pose and
+projection are in test_segments.py, the LeafSystem in test_path_reference.py)."""
 
 from __future__ import annotations
 
@@ -6,12 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.path import Arc, Line, Path, wrap_angle
-from guide_diagram.control.path_reference import PathReference
 
 SPEED = 0.5
 
@@ -29,17 +26,6 @@ def l_turn_path(speed: float = SPEED) -> Path:
     )
 
 
-def hairpin_path() -> Path:
-    """Out along y = 0, a tight U-turn, back along y = 0.6: the far leg is close to the first."""
-    return Path(
-        [
-            Line((0.0, 0.0), (5.0, 0.0)),
-            Arc((5.0, 0.3), 0.3, -math.pi / 2, math.pi / 2),
-            Line((5.0, 0.6), (0.0, 0.6)),
-        ]
-    )
-
-
 def brute_force_project(path: Path, xy, s_lo: float, s_hi: float, n: int = 20001) -> float:
     s = np.linspace(s_lo, s_hi, n)
     p = np.array([path.pose_at(si)[:2] for si in s])
@@ -49,39 +35,6 @@ def brute_force_project(path: Path, xy, s_lo: float, s_hi: float, n: int = 20001
 def distance_to(path: Path, xy, s: float) -> float:
     p = path.pose_at(s)
     return math.hypot(p[0] - xy[0], p[1] - xy[1])
-
-
-# --------------------------------------------------------------------------- structure
-
-
-def test_ports_and_state():
-    system = PathReference(l_turn_path())
-    assert system.num_input_ports() == 1
-    assert system.GetInputPort("robot_pose").size() == 3
-    sizes = {
-        "reference_pose": 3,
-        "reference_velocity": 3,
-        "reference_acceleration": 3,
-        "arc_length": 1,
-    }
-    assert system.num_output_ports() == len(sizes)
-    for name, size in sizes.items():
-        assert system.GetOutputPort(name).size() == size
-    context = system.CreateDefaultContext()
-    assert context.num_discrete_state_groups() == 1
-    assert context.get_discrete_state(0).size() == 1
-    assert context.num_continuous_states() == 0
-    assert context.num_abstract_states() == 0
-    assert not system.HasAnyDirectFeedthrough()
-    assert system.GetOutputPort("arc_length").Eval(context)[0] == 0.0
-
-
-def test_periodic_update_period():
-    system = PathReference(l_turn_path(), period=0.02)
-    timing = system.GetUniquePeriodicDiscreteUpdateAttribute()
-    assert timing is not None
-    assert timing.period_sec() == pytest.approx(0.02)
-    assert timing.offset_sec() == 0.0
 
 
 # --------------------------------------------------------------------------- wrap_angle
@@ -102,42 +55,6 @@ def test_wrap_angle_range_and_equivalence():
 
 
 # --------------------------------------------------------------------------- geometry
-
-
-def test_line_pose_is_linear_interpolation_with_constant_yaw():
-    start, end = np.array([1.0, -2.0]), np.array([-3.0, 1.0])
-    path = Path([Line(start, end)])
-    length = float(np.linalg.norm(end - start))
-    assert path.length == pytest.approx(5.0)
-    yaw = math.atan2(end[1] - start[1], end[0] - start[0])
-    for s_l in np.linspace(0.0, 1.0, 21):
-        pose = path.pose_at(s_l * length)
-        np.testing.assert_allclose(pose[:2], start + s_l * (end - start), atol=1e-12)
-        assert pose[2] == pytest.approx(yaw)
-
-
-@pytest.mark.parametrize(
-    "theta_i, theta_f", [(0.3, 2.0), (2.0, 0.3), (-3.0, 3.0), (3.0, -3.0), (1.0, 1.0 + 2 * math.pi)]
-)
-def test_arc_pose_is_eq_p_c_with_tangent_yaw(theta_i, theta_f):
-    center, rho = np.array([0.5, -1.0]), 1.7
-    path = Path([Arc(center, rho, theta_i, theta_f)])
-    assert path.length == pytest.approx(rho * abs(theta_f - theta_i))
-    ccw = theta_f > theta_i
-    for s_c in np.linspace(0.0, 1.0, 25):
-        theta = theta_i + s_c * (theta_f - theta_i)
-        pose = path.pose_at(s_c * path.length)
-        np.testing.assert_allclose(
-            pose[:2], center + rho * np.array([math.cos(theta), math.sin(theta)]), atol=1e-12
-        )
-        expected_yaw = theta + (math.pi / 2 if ccw else -math.pi / 2)
-        assert -math.pi < pose[2] <= math.pi
-        assert wrap_angle(pose[2] - expected_yaw) == pytest.approx(0.0, abs=1e-12)
-        # The yaw is the direction of motion: compare with a finite difference of the position.
-        if 0.0 < s_c < 1.0:
-            h = 1e-6
-            d = path.pose_at(s_c * path.length + h)[:2] - path.pose_at(s_c * path.length - h)[:2]
-            assert wrap_angle(math.atan2(d[1], d[0]) - pose[2]) == pytest.approx(0.0, abs=1e-6)
 
 
 def test_pose_is_continuous_and_clamped():
@@ -171,43 +88,6 @@ def test_segment_at_boundaries():
 # --------------------------------------------------------------------------- projection
 
 
-def test_projection_onto_line_matches_clamped_closed_form():
-    a, b = np.array([-1.0, 0.5]), np.array([3.0, 3.5])
-    path = Path([Line(a, b)])
-    length = path.length
-    t_hat = (b - a) / length
-    for x in np.linspace(-3.0, 5.0, 17):
-        for y in np.linspace(-2.0, 6.0, 17):
-            p = np.array([x, y])
-            u = float(np.clip((p - a) @ t_hat, 0.0, length))
-            assert path.project(p) == pytest.approx(u, abs=1e-12)
-            # Restricted window: the closed form clamps to it.
-            lo, hi = 1.0, 3.0
-            assert path.project(p, lo, hi) == pytest.approx(float(np.clip(u, lo, hi)), abs=1e-12)
-
-
-@pytest.mark.parametrize("theta_i, theta_f", [(-0.5, 2.5), (2.5, -0.5), (1.0, 1.0 + 1.8 * math.pi)])
-def test_projection_onto_arc_matches_closed_form(theta_i, theta_f):
-    center, rho = np.array([1.0, 2.0]), 1.5
-    path = Path([Arc(center, rho, theta_i, theta_f)])
-    sign = 1.0 if theta_f > theta_i else -1.0
-    sweep = abs(theta_f - theta_i)
-    end_points = [path.pose_at(0.0)[:2], path.pose_at(path.length)[:2]]
-    for x in np.linspace(-2.0, 4.0, 13):
-        for y in np.linspace(-1.0, 5.0, 13):
-            p = np.array([x, y])
-            if np.allclose(p, center):
-                continue
-            phi = math.atan2(p[1] - center[1], p[0] - center[0])
-            delta = (sign * (phi - theta_i)) % (2 * math.pi)
-            if delta <= sweep:
-                expected = rho * delta
-            else:  # outside the angular window: the nearer end point
-                d0, d1 = (np.linalg.norm(p - e) for e in end_points)
-                expected = 0.0 if d0 <= d1 else path.length
-            assert path.project(p) == pytest.approx(expected, abs=1e-9)
-
-
 def test_projection_on_multi_segment_path_is_the_constrained_minimum():
     path = l_turn_path()
     rng = np.random.default_rng(3)
@@ -226,11 +106,6 @@ def test_projection_never_below_s_min():
     xy = (0.5, 0.1)  # near the start
     for s_min in np.linspace(0.0, path.length, 31):
         assert path.project(xy, s_min, s_min + 1.0) >= s_min
-
-
-def test_projection_from_the_centre_of_an_arc_stays_at_the_window_start():
-    path = Path([Arc((0.0, 0.0), 1.0, 0.0, math.pi)])
-    assert path.project((0.0, 0.0), 0.7, 2.0) == pytest.approx(0.7)
 
 
 # --------------------------------------------------------------------------- feedforward
@@ -319,132 +194,12 @@ def test_final_arc_keeps_speed_until_the_end():
     np.testing.assert_array_equal(path.acceleration_at(path.length), np.zeros(3))
 
 
-# --------------------------------------------------------------------------- the LeafSystem
-
-
-def _advance_with_pose(system, simulator, context, xy, k):
-    """Fix the robot pose, then advance to the middle of period k: k + 1 updates done."""
-    system.GetInputPort("robot_pose").FixValue(context, np.array([xy[0], xy[1], 0.0]))
-    simulator.AdvanceTo((k + 0.5) * system.period)
-    return system.GetOutputPort("arc_length").Eval(context)[0]
-
-
-def test_arc_length_is_monotone_when_the_robot_moves_back():
-    path = Path([Line((0.0, 0.0), (5.0, 0.0)), Line((5.0, 0.0), (6.0, 0.0))])
-    system = PathReference(path, period=0.01, lookahead=1.0)
-    simulator = Simulator(system)
-    context = simulator.get_mutable_context()
-    xs = np.concatenate([np.linspace(0.0, 3.0, 61), np.linspace(3.0, 0.5, 30)])
-    history = [
-        _advance_with_pose(system, simulator, context, (x, 0.2), k) for k, x in enumerate(xs)
-    ]
-    history = np.array(history)
-    assert np.all(np.diff(history) >= 0.0)
-    assert history[60] == pytest.approx(3.0)
-    assert history[-1] == pytest.approx(3.0)  # did not follow the robot back
-
-
-def test_lookahead_window_limits_the_step_per_update():
-    path = Path([Line((0.0, 0.0), (10.0, 0.0)), Line((10.0, 0.0), (12.0, 0.0))])
-    system = PathReference(path, period=0.01, lookahead=0.5)
-    simulator = Simulator(system)
-    context = simulator.get_mutable_context()
-    s = [_advance_with_pose(system, simulator, context, (4.0, 0.0), k) for k in range(12)]
-    # Updates at t = 0, 0.01, ...: s grows by the window length until it reaches the robot.
-    np.testing.assert_allclose(s[:8], 0.5 * np.arange(1, 9))
-    np.testing.assert_allclose(s[8:], 4.0)
-
-
-def test_hairpin_does_not_skip_to_the_near_far_leg():
-    path = hairpin_path()
-    # The robot walks along the first leg but 0.31 m to its left: the return leg (y = 0.6) is
-    # closer than the leg it is on, so an unconstrained projection would jump ahead.
-    y = 0.31
-    s_far = path.project((2.0, y))
-    assert s_far > 5.0, "the test path must make the global projection skip ahead"
-    system = PathReference(path, period=0.01, lookahead=0.5)
-    simulator = Simulator(system)
-    context = simulator.get_mutable_context()
-    for k, x in enumerate(np.linspace(0.0, 4.5, 91)):
-        s = _advance_with_pose(system, simulator, context, (x, y), k)
-        assert s == pytest.approx(x, abs=1e-9)
-        pose = system.GetOutputPort("reference_pose").Eval(context)
-        np.testing.assert_allclose(pose, [x, 0.0, 0.0], atol=1e-9)
-
-
-def test_simulation_outputs_after_one_update_equal_the_closed_form():
-    center, rho, speed = np.array([2.0, 1.0]), 1.0, 0.7
-    path = Path(
-        [
-            Line((0.0, 0.0), (2.0, 0.0)),
-            Arc(center, rho, -math.pi / 2, math.pi / 2),
-            Line((2.0, 2.0), (0.0, 2.0)),
-        ],
-        speed=speed,
-    )
-    # Robot at 1.5 m from the centre at angle -0.4 rad: closest point on the arc at that angle.
-    angle = -0.4
-    robot = np.array([*(center + 1.5 * np.array([math.cos(angle), math.sin(angle)])), 0.3])
-    builder = DiagramBuilder()
-    source = builder.AddSystem(ConstantVectorSource(robot))
-    reference = builder.AddSystem(
-        PathReference(path, period=0.01, lookahead=2.0, initial_arc_length=1.5)
-    )
-    builder.Connect(source.get_output_port(), reference.GetInputPort("robot_pose"))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(0.005)  # exactly one update, at t = 0
-    context = reference.GetMyContextFromRoot(simulator.get_context())
-
-    s_expected = 2.0 + rho * (angle + math.pi / 2)
-    assert reference.GetOutputPort("arc_length").Eval(context)[0] == pytest.approx(s_expected)
-    p_R = center + rho * np.array([math.cos(angle), math.sin(angle)])
-    np.testing.assert_allclose(
-        reference.GetOutputPort("reference_pose").Eval(context), [*p_R, angle + math.pi / 2]
-    )
-    tangent = np.array([-math.sin(angle), math.cos(angle)])
-    np.testing.assert_allclose(
-        reference.GetOutputPort("reference_velocity").Eval(context),
-        [*(speed * tangent), speed / rho],
-    )
-    np.testing.assert_allclose(
-        reference.GetOutputPort("reference_acceleration").Eval(context),
-        [*(speed**2 / rho * (center - p_R) / rho), 0.0],
-        atol=1e-12,
-    )
-
-
-def test_closed_loop_feedback_builds_without_algebraic_loop():
-    # Feed the reference pose back as the robot pose: legal only without direct feedthrough.
-    path = Path([Line((0.0, 0.0), (1.0, 0.0)), Line((1.0, 0.0), (2.0, 0.0))])
-    builder = DiagramBuilder()
-    reference = builder.AddSystem(PathReference(path))
-    builder.Connect(reference.GetOutputPort("reference_pose"), reference.GetInputPort("robot_pose"))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(0.05)
-    context = reference.GetMyContextFromRoot(simulator.get_context())
-    assert reference.GetOutputPort("arc_length").Eval(context)[0] == 0.0
-
-
 # --------------------------------------------------------------------------- invalid input
 
 
 @pytest.mark.parametrize(
     "make, match",
     [
-        (lambda: Line((0.0, 0.0), (0.0, 0.0)), "Line.end.*zero-length"),
-        (lambda: Line((0.0, math.nan), (1.0, 0.0)), "Line.start.*finite"),
-        (lambda: Line((0.0, 0.0), (math.inf, 0.0)), "Line.end.*finite"),
-        (lambda: Line((0.0, 0.0, 0.0), (1.0, 0.0)), "Line.start.*2-vector"),
-        (lambda: Arc((0.0, 0.0), 0.0, 0.0, 1.0), "Arc.radius.*> 0"),
-        (lambda: Arc((0.0, 0.0), -1.0, 0.0, 1.0), "Arc.radius.*> 0"),
-        (lambda: Arc((0.0, 0.0), math.nan, 0.0, 1.0), "Arc.radius.*finite"),
-        (lambda: Arc((0.0, 0.0), 1.0, 0.5, 0.5), "Arc.theta_end.*zero-angle"),
-        (lambda: Arc((0.0, 0.0), 1.0, 0.0, math.inf), "Arc.theta_end.*finite"),
-        (lambda: Arc((0.0, 0.0), 1.0, math.nan, 1.0), "Arc.theta_start.*finite"),
-        (lambda: Arc((math.nan, 0.0), 1.0, 0.0, 1.0), "Arc.center.*finite"),
-        (lambda: Arc((0.0, 0.0), 1.0, 0.0, 7.0), "Arc.theta_end - Arc.theta_start"),
         (lambda: Path([]), "Path.segments.*empty"),
         (lambda: Path([Line((0, 0), (1, 0))], speed=0.0), "Path.speed.*> 0"),
         (lambda: Path([Line((0, 0), (1, 0))], speed=-0.5), "Path.speed.*> 0"),
@@ -458,19 +213,6 @@ def test_closed_loop_feedback_builds_without_algebraic_loop():
             lambda: Path([Line((0, 0), (1, 0)), Arc((1.0, 1.0), 1.0, 0.0, 1.0)]),
             "Path.segments\\[1\\].*gap",
         ),
-        (lambda: PathReference(Path([Line((0, 0), (1, 0))]), period=0.0), "period.*> 0"),
-        (lambda: PathReference(Path([Line((0, 0), (1, 0))]), period=-0.01), "period.*> 0"),
-        (lambda: PathReference(Path([Line((0, 0), (1, 0))]), period=math.inf), "period.*finite"),
-        (lambda: PathReference(Path([Line((0, 0), (1, 0))]), lookahead=0.0), "lookahead.*> 0"),
-        (
-            lambda: PathReference(Path([Line((0, 0), (1, 0))]), lookahead=math.nan),
-            "lookahead.*finite",
-        ),
-        (
-            lambda: PathReference(Path([Line((0, 0), (1, 0))]), initial_arc_length=2.0),
-            "initial_arc_length",
-        ),
-        (lambda: PathReference("not a path"), "PathReference.path"),
     ],
 )
 def test_invalid_input_raises_value_error_naming_the_field(make, match):

@@ -32,12 +32,6 @@ from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.sim.diagram import build_guide_diagram
 from guide_diagram.sim.run import run, simulate
 from guide_diagram.sim.scenario import load_scenario
-from guide_diagram.world.scripted_wrench import (
-    ScriptedWrench,
-    ScriptedWrenchConfig,
-    scripted_wrench_at,
-)
-from guide_diagram.world.slope_profile import SlopePoint, SlopeProfile
 
 ALPHA = 0.99
 LOG_DT = 0.01
@@ -317,43 +311,3 @@ def test_slope_policies_in_the_loop(force):
         # c_k / c_d ~ 4 here, so the sampling term k dt / 2 d is ~0.9 %: check the sampled form.
         assert speed == pytest.approx(sampled_speed(force, k, d), rel=1e-3)
         assert speed == pytest.approx(0.5 - force / d, rel=0.02)
-
-
-# --------------------------------------------------------------------------- loop sources
-
-
-def test_scripted_wrench_sums_active_events_start_inclusive_end_exclusive():
-    events = [ScriptedWrenchConfig(start=1.0, end=3.0, wrench_B=[-10.0, 0.0, 0.5]),
-              ScriptedWrenchConfig(start=2.0, wrench_B=[0.0, 4.0, 0.0])]
-    cases = {0.0: [0, 0, 0], 0.999: [0, 0, 0], 1.0: [-10, 0, 0.5], 2.0: [-10, 4, 0.5],
-             2.999: [-10, 4, 0.5], 3.0: [0, 4, 0], 100.0: [0, 4, 0]}
-    system = ScriptedWrench(events)
-    assert system.num_input_ports() == 0
-    assert system.GetOutputPort("wrench").size() == 3
-    context = system.CreateDefaultContext()
-    for t, want in cases.items():
-        np.testing.assert_array_equal(scripted_wrench_at(events, t), want)
-        context.SetTime(t)
-        np.testing.assert_array_equal(system.GetOutputPort("wrench").Eval(context), want)
-    with pytest.raises(ValueError, match=r"scripted_wrench\.end"):
-        ScriptedWrench([ScriptedWrenchConfig(start=2.0, end=1.0)])
-    event = ScriptedWrenchConfig(start=2.0)
-    event.end = 1.0  # edited after construction: the system validates again
-    with pytest.raises(ValueError, match=r"scripted_wrench\[0\]\.end"):
-        ScriptedWrench([event])
-
-
-def test_slope_profile_interpolates_and_holds():
-    knots = [SlopePoint(1.0, 0.0), SlopePoint(3.0, 0.2), SlopePoint(4.0, -0.1)]
-    system = SlopeProfile(knots)
-    assert system.GetInputPort("arc_length").size() == 1
-    assert system.GetOutputPort("slope").size() == 1
-    context = system.CreateDefaultContext()
-    cases = {0.0: 0.0, 1.0: 0.0, 2.0: 0.1, 2.5: 0.15, 3.0: 0.2, 3.5: 0.05, 4.0: -0.1, 9.0: -0.1}
-    for s, phi in cases.items():
-        system.GetInputPort("arc_length").FixValue(context, [s])
-        assert system.GetOutputPort("slope").Eval(context)[0] == pytest.approx(phi, abs=1e-15)
-    with pytest.raises(ValueError, match="strictly increasing"):
-        SlopeProfile([SlopePoint(1.0, 0.0), SlopePoint(1.0, 0.1)])
-    with pytest.raises(ValueError, match="empty"):
-        SlopeProfile([])

@@ -1,4 +1,5 @@
-"""Walking runs: the handle-force block, the fall check, and closed-loop walks.
+"""Walking runs: the fall check, the planar logs, and closed-loop walks (the handle-force
+block is in test_handle_force.py, the benchmark in tests/sim/test_bench.py).
 
 The fast test walks 5 s on flat ground; the 60 s scenarios of issue 3 run with
 ``pytest -m slow``.
@@ -12,7 +13,6 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
 from guide_diagram.robot import model as robot
-from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.walking import (
     SETTLE_TIME,
     has_fallen,
@@ -20,38 +20,8 @@ from guide_diagram.robot.walking import (
     simulate_walk,
     walk_summary,
 )
-from guide_diagram.sim import bench
 
 TARGET_SPEED = 0.5
-
-
-def test_rtf_physics_runs_and_validates():
-    # the benchmark runs and returns a rate; the speed itself is never asserted
-    assert bench.rtf_physics(duration=0.2) > 0.0
-    with pytest.raises(ValueError, match="duration"):
-        bench.rtf_physics(duration=0.0)
-    with pytest.raises(ValueError, match="repeats"):
-        bench.run_bench(repeats=0)
-
-
-def test_handle_force_applies_the_force_at_the_grip():
-    plant = MultibodyPlant(1e-3)
-    model = robot.add_guide_dog(plant)
-    plant.Finalize()
-    system = HandleForce(plant, model)
-    context = system.CreateDefaultContext()
-    system.GetInputPort("force").FixValue(context, [-50.0, 10.0, 0.0])
-    (applied,) = system.GetOutputPort("spatial_forces").Eval(context)
-    handle = plant.GetBodyByName("handle", model)
-    assert applied.body_index == handle.index()
-    np.testing.assert_allclose(applied.F_Bq_W.translational(), [-50.0, 10.0, 0.0])
-    np.testing.assert_allclose(applied.F_Bq_W.rotational(), 0.0)
-    # the point is the grip: 0.40 m from the handle's origin, at the grip frame's position
-    plant_context = plant.CreateDefaultContext()
-    X_WH = handle.EvalPoseInWorld(plant_context)
-    X_WG = plant.GetFrameByName("handle_grip", model).CalcPoseInWorld(plant_context)
-    np.testing.assert_allclose(X_WH @ applied.p_BoBq_B, X_WG.translation(), atol=1e-12)
-    assert np.linalg.norm(applied.p_BoBq_B) == pytest.approx(0.40)
 
 
 def _state(z: float, roll: float) -> np.ndarray:

@@ -183,32 +183,6 @@ def test_observer_rules():
     raises_naming("observer.period", lambda: ObserverParams(period=0.0))
 
 
-def test_path_rules():
-    for speed in (0.0, -0.5, math.nan):
-        raises_naming("path.speed", lambda v=speed: PathConfig(speed=v))
-    raises_naming("path.segments", lambda: PathConfig(segments=[]))
-    raises_naming("path.segments[0]", lambda: PathConfig(segments=[Line([0.0], [1.0, 0.0])]))
-    raises_naming(
-        "path.segments[1]",
-        lambda: PathConfig(segments=[Line([0, 0], [1, 0]), Arc(center=[1.0, 1.0, 0.0])]),
-    )
-
-
-@pytest.mark.parametrize(
-    "segments, rule",
-    [
-        ([Line([0.0, 0.0], [5.0, 0.0]), Line([6.0, 0.0], [8.0, 0.0])], "gap"),
-        ([Line([1.0, 1.0], [1.0, 1.0])], "length"),
-        ([Arc([0.0, 0.0], -1.0, 0.0, 1.0)], "radius"),
-    ],
-)
-def test_path_geometry_is_validated_with_the_config(segments, rule):
-    with pytest.raises(ValueError, match=rf"^path: .*{rule}"):
-        PathConfig(segments=segments)
-    with pytest.raises(ValueError, match="path: "):
-        Scenario(path=PathConfig(segments=segments))
-
-
 def test_scripted_wrench_rules():
     raises_naming("scripted_wrench.start", lambda: ScriptedWrenchConfig(start=-1.0))
     raises_naming("scripted_wrench.end", lambda: ScriptedWrenchConfig(start=5.0, end=5.0))

@@ -1,0 +1,128 @@
+"""Figures of a run (guide_diagram.evaluation.plots) drawn from small synthetic logs: each is
+a PNG of the figure's size that is not blank, and plot_run writes the figures that apply."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from guide_diagram.evaluation import plots
+from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.sim.scenario import load_scenario
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+DPI = 120
+
+
+def synthetic_logs(n: int = 300) -> dict[str, np.ndarray]:
+    """A guided run's logs: the base drives 0.5 m/s along a line at 30 deg, slows down under
+    a force from 1 s on, on a slope that rises; every closed-loop key the figures read."""
+    t = LOG_PERIOD * np.arange(n)
+    yaw = math.radians(30.0)
+    speed = np.where(t < 1.0, 0.5, 0.2)
+    s = np.cumsum(speed) * LOG_PERIOD
+    heading = np.array([math.cos(yaw), math.sin(yaw)])
+    ones = np.ones(n)
+    pose = np.column_stack([s * heading[0], s * heading[1], yaw * ones])
+    logs = {
+        "t": t,
+        "p_B": pose,
+        "p_R": pose + np.column_stack([0.1 * heading[0] * ones, 0.1 * heading[1] * ones,
+                                       0 * ones]),
+        "p_C": pose + 0.01,
+        "v_B": np.column_stack([speed, 0 * ones, 0 * ones]),
+        "u": np.column_stack([speed, 0 * ones, 0 * ones]),
+        "w_hat": np.column_stack([np.where(t < 1.0, 0.0, -40.0) * (1 - np.exp(-t)), 0 * ones,
+                                  0 * ones]),
+        "w_true": np.column_stack([np.where(t < 1.0, 0.0, -50.0), 0 * ones, 0 * ones]),
+        "phi_hat": 0.1 * np.sin(t),
+        "phi_true": 0.1 * np.sin(t - 0.1),
+        "c_k": 1.0 + 0.5 * (t > 1.5),
+        "c_d": 1.0 - 0.2 * (t > 1.5),
+        "tank": 0.5 + 0.1 * np.cos(t),
+        "storage": 0.01 * t,
+        "s": s,
+        "fell": np.array(False),
+    }
+    return logs
+
+
+def fake_run(name: str = "stop-force-ideal"):
+    """What plot_run reads of a built diagram (a RunDescription): the scenario and the path."""
+    scenario = load_scenario(name)
+    return SimpleNamespace(scenario=scenario, path=scenario.path.build(),
+                           admittance_params=None)
+
+
+def check_png(path: Path, figsize: tuple[float, float]) -> None:
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC, path
+    image = mpimg.imread(path)
+    width, height = figsize
+    assert image.shape[:2] == (round(height * DPI), round(width * DPI)), path
+    # Not blank: axes, labels and curves cover part of the white background.
+    drawn = np.mean(np.any(image[..., :3] < 0.9, axis=-1))
+    assert 0.01 < drawn < 0.5, (path, drawn)
+
+
+def test_stop_force_figure(tmp_path):
+    out = tmp_path / "stop_force.png"
+    plots.plot_stop_force(synthetic_logs(), 1.0, out)
+    check_png(out, (7, 7))
+
+
+def test_slope_tank_figure(tmp_path):
+    out = tmp_path / "slope_tank.png"
+    plots.plot_slope_tank(synthetic_logs(), out)
+    check_png(out, (7, 8))
+
+
+def test_walk_figure(tmp_path):
+    out = tmp_path / "walk.png"
+    logs = synthetic_logs()
+    plots.plot_walk({k: logs[k] for k in ("t", "p_B", "v_B", "u")}, out)
+    check_png(out, (7, 7))
+
+
+def test_top_view_figure(tmp_path):
+    out = tmp_path / "top.png"
+    plots.plot_top_view(fake_run(), synthetic_logs(), out)
+    check_png(out, (7, 5))
+
+
+def test_missing_log_key_fails(tmp_path):
+    logs = synthetic_logs()
+    del logs["tank"]
+    with pytest.raises(KeyError, match="tank"):
+        plots.plot_slope_tank(logs, tmp_path / "x.png")
+
+
+@pytest.mark.parametrize("name, figures", [
+    ("stop-force-ideal", {"top_view.png", "slope_tank.png", "stop_force.png"}),
+    ("slope-tank-ideal", {"top_view.png", "slope_tank.png"}),  # no scripted wrench
+])
+def test_plot_run_writes_the_figures_that_apply(tmp_path, name, figures):
+    built = fake_run(name)
+    assert bool(built.scenario.scripted_wrench) == ("stop_force.png" in figures)
+    calls = []
+
+    def writer(path, draw):
+        calls.append(path)
+        draw(path)
+
+    written = plots.plot_run(built, synthetic_logs(), tmp_path, writer=writer)
+    assert written == calls
+    assert {p.name for p in written} == figures
+    assert {p.name for p in tmp_path.iterdir()} == figures
+    for p in written:
+        assert p.parent == tmp_path
+        assert p.read_bytes()[:8] == PNG_MAGIC
+    # The default writer saves directly to the same files.
+    (tmp_path / "direct").mkdir()
+    again = plots.plot_run(built, synthetic_logs(), tmp_path / "direct")
+    assert {p.name for p in again} == figures
