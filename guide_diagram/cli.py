@@ -1,43 +1,92 @@
-"""The ``guide-dog`` command line: every subcommand calls the package, nothing more."""
+"""The ``guide-dog`` command line: every subcommand calls the package, nothing more.
+
+Exit codes (:data:`EXIT_CODES`, also in ``--help`` and README "Exit codes"): 0 success;
+2 invalid input (one line on stderr naming the file, field and rule; nothing simulated,
+nothing written); 3 the robot fell or the ideal base ran away (outputs written, ``fell:
+true`` or ``runaway: true`` in summary.json); 1 internal error (one line on stderr, the
+traceback in ``error.log`` in the output folder, or the current folder when there is none).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+import traceback
 from pathlib import Path
+
+EXIT_OK, EXIT_INTERNAL, EXIT_INVALID, EXIT_FAILED_RUN = 0, 1, 2, 3
+EXIT_CODES = f"""exit codes:
+  {EXIT_OK}  success
+  {EXIT_INVALID}  invalid input: one line on stderr names the file, field (or row and column)
+     and rule; nothing was simulated and nothing written
+  {EXIT_FAILED_RUN}  the run failed: the robot fell, or the ideal base ran away (outputs written,
+     summary.json has fell: true or runaway: true)
+  {EXIT_INTERNAL}  internal error (or, for study run, a trial failed; see trials.csv): one line
+     on stderr, the traceback in error.log in the output folder (or the current folder)
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) and the exit codes in every --help."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("epilog", EXIT_CODES)
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        self.exit(EXIT_INVALID, f"guide-dog: error: {self.prog}: {' '.join(message.split())} "
+                                "(see --help)\n")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from guide_diagram.sim.run import run
+    from guide_diagram.sim.run import check_duration, run
+    from guide_diagram.sim.run_folder import check_output_dir, check_output_file, check_run_folder
     from guide_diagram.sim.scenario import load_scenario
 
+    # Everything is checked before anything is built or simulated.
+    if args.out is not None:
+        check_output_dir(args.out)
+    if args.record is not None:
+        check_output_file(args.record)
+    if args.duration is not None:
+        check_duration(args.duration)
     overrides = []
     if args.seed is not None:
         overrides.append(f"seed: {args.seed}")
     if args.locomotion is not None:
         overrides.append(f"locomotion: {args.locomotion}")
-    if args.set:
-        overrides.extend(args.set)
-    scenario = load_scenario(args.scenario, overrides="\n".join(overrides) or None)
+    overrides.extend(args.set)
+    scenario = load_scenario(args.scenario, overrides=overrides)
     out = Path(args.out or Path("out") / scenario.name)
+    check_run_folder(out)
+    args.error_dir = out
     meshcat = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat
+        from guide_diagram.sim.visualization import local_meshcat
 
-        meshcat = Meshcat()
-        print(f"Meshcat: {meshcat.web_url()}")
+        meshcat = local_meshcat(host=args.meshcat_host)
+        print(f"Meshcat: {meshcat.web_url()} (listening on {args.meshcat_host})")
     _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
                      record=args.record)
     print(json.dumps(summary, indent=2, sort_keys=True))
     print(f"wrote {out}/log.npz, {out}/summary.json and figures")
     if args.record:
         print(f"wrote {args.record}")
-    return 1 if summary.get("fell") else 0
+    if summary.get("fell") or summary.get("runaway"):
+        what = "the robot fell" if summary.get("fell") else "the ideal base ran away"
+        print(f"guide-dog: run failed: {what} at t = {summary.get('simulated_time'):.2f} s "
+              f"(outputs in {out})", file=sys.stderr)
+        return EXIT_FAILED_RUN
+    return EXIT_OK
 
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.run_folder import check_output_dir
     from guide_diagram.study.report import write_analysis
+
+    check_output_dir(args.out)
 
     result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
@@ -48,7 +97,10 @@ def _cmd_study_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_study_run(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.run_folder import check_output_dir
     from guide_diagram.study.run import run_study
+
+    check_output_dir(args.out)
 
     result = run_study(
         args.out, design=args.design, participants=args.participants, seed=args.seed,
@@ -57,11 +109,14 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
     )
     print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
           f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
-    return 1 if result.failed else 0
+    return EXIT_INTERNAL if result.failed else EXIT_OK
 
 
 def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
     from guide_diagram.analysis.estimator import analyze_estimator
+    from guide_diagram.sim.run_folder import check_output_dir
+
+    check_output_dir(args.out)
 
     result = analyze_estimator(args.out, quick=args.quick)
     for key in ("observer_bandwidth_hz", "observer_settling_98_s", "filter_bandwidth_hz",
@@ -89,20 +144,28 @@ def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.outputs import write_text_atomic
+    from guide_diagram.sim.run import check_duration
+    from guide_diagram.sim.run_folder import check_output_file
+
+    if args.out:
+        check_output_file(args.out, "--out")
+    check_duration(args.duration)
+    if args.repeats < 1 or args.repeats > 100:
+        raise ValueError(f"--repeats must be in [1, 100] (got {args.repeats})")
     from guide_diagram.sim.bench import run_bench
 
     result = run_bench(duration=args.duration, repeats=args.repeats)
     text = json.dumps(result, indent=2, sort_keys=True)
     print(text)
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
+        write_text_atomic(Path(args.out), text + "\n")
         print(f"wrote {args.out}")
-    return 0
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="guide-dog", description="Slope-aware variable-admittance robot guide dog (Drake)."
     )
     sub = parser.add_subparsers(dest="command", required=True)
@@ -110,14 +173,22 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="run a scenario (built-in name or YAML file)")
     sim.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     sim.add_argument("--duration", type=float, default=None, help="simulated seconds")
-    sim.add_argument("--seed", type=int, default=None)
+    sim.add_argument("--seed", type=int, default=None,
+                     help="the scenario's seed (0..2**31-1); slope.seed and camera.noise_seed "
+                          "follow it unless the YAML sets them")
     sim.add_argument("--locomotion", choices=("trot", "ideal"), default=None,
                      help="override the scenario's locomotion")
     sim.add_argument("--set", action="append", default=[], metavar="YAML",
                      help="YAML override of scenario fields, e.g. --set 'tank: {enabled: false}'")
     sim.add_argument("--out", default=None, help="output directory (default out/NAME)")
-    sim.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
-    sim.add_argument("--record", default=None, help="write a self-contained HTML animation")
+    sim.add_argument("--meshcat", action="store_true",
+                     help="show the run in Meshcat (a server on this host only)")
+    sim.add_argument("--meshcat-host", default="localhost", metavar="HOST",
+                     help="interface Meshcat listens on (default localhost; '*' opens it to "
+                          "every host on the network)")
+    sim.add_argument("--record", default=None,
+                     help="write a self-contained HTML animation (its Meshcat listens on "
+                          "localhost only)")
     sim.set_defaults(func=_cmd_simulate)
 
     study = sub.add_parser("study", help="the L9 human-subject study")
@@ -162,14 +233,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _error_dir(args: argparse.Namespace | None) -> Path:
+    """Where error.log goes: the command's output folder when it exists, else the current."""
+    for name in ("error_dir", "out", "run_dir"):
+        candidate = getattr(args, name, None)
+        if candidate is not None and Path(candidate).is_dir():
+            return Path(candidate)
+    return Path.cwd()
+
+
+def _report_internal_error(args: argparse.Namespace | None, error: BaseException) -> None:
+    folder = _error_dir(args)
+    text = "".join(traceback.format_exception(error))
+    message = " ".join(f"{type(error).__name__}: {error}".split())
+    try:
+        from guide_diagram.sim.run_folder import ERROR_LOG, add_to_manifest, read_manifest
+
+        path = folder / ERROR_LOG
+        tmp = folder / f".{ERROR_LOG}.tmp"
+        tmp.write_text(" ".join(sys.argv) + "\n" + text)
+        tmp.replace(path)
+        if read_manifest(folder) is not None:
+            add_to_manifest(folder, [ERROR_LOG])
+        where = f"traceback in {path}"
+    except OSError as e:
+        where = f"the traceback could not be written to {folder} ({e})"
+    print(f"guide-dog: internal error: {message[:300]} ({where})", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (see :data:`EXIT_CODES`)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2, one line already printed)
+        return int(e.code or 0) if not isinstance(e.code, str) else EXIT_INVALID
     try:
         return int(args.func(args))
     except ValueError as e:
-        print(f"guide-dog: error: {e}", file=sys.stderr)
-        return 2
+        print(f"guide-dog: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        print("guide-dog: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 (exit 1 with the traceback in error.log)
+        _report_internal_error(args, e)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

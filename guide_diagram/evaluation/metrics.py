@@ -48,10 +48,17 @@ def along_path_offset(logs: dict[str, np.ndarray], a: str, b: str) -> np.ndarray
 
 
 def generic_metrics(built: RunDescription, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
-    """Tracking, interaction and completion metrics every guided run reports."""
+    """Tracking, interaction and completion metrics every guided run reports.
+
+    ``max_force`` is the peak of the true handle force (``w_true``, ground truth at the
+    grip: what pushed or pulled the robot); ``max_force_estimate`` that of the low-passed
+    estimate ``w_hat`` the admittance sees (1 s time constant: far below a short push).
+    ``interaction`` is the mean norm of ``w_hat`` (what the robot measures, as the paper).
+    """
     path = built.path
     tracking = np.linalg.norm(logs["p_B"][:, :2] - logs["p_R"][:, :2], axis=1)
     force = np.linalg.norm(logs["w_hat"][:, :2], axis=1)
+    true_force = np.linalg.norm(logs["w_true"][:, :2], axis=1) if "w_true" in logs else force
     s = logs["s"]
     done = np.nonzero(s >= path.length - COMPLETION_TOLERANCE)[0]
     return {
@@ -62,7 +69,8 @@ def generic_metrics(built: RunDescription, logs: dict[str, np.ndarray]) -> dict[
         "tracking_error_mean": float(np.mean(tracking)),
         "tracking_error_max": float(np.max(tracking)),
         "interaction": float(np.mean(force)),
-        "max_force": float(np.max(force)),
+        "max_force": float(np.max(true_force)),
+        "max_force_estimate": float(np.max(force)),
         "tank_min": float(np.min(logs["tank"])),
         "tank_max": float(np.max(logs["tank"])),
     }

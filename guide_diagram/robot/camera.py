@@ -55,7 +55,7 @@ from pydrake.perception import BaseField, DepthImageToPointCloud
 from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
 
-from guide_diagram.validation import finite, integer, non_negative, positive, require
+from guide_diagram.validation import finite, in_range, integer, positive, require
 
 os.environ.setdefault("LP_NUM_THREADS", "0")  # see "Render threads" above
 
@@ -101,12 +101,14 @@ class CameraParams:
         finite(self.fov_y, f"{prefix}.fov_y")
         require(0.0 < self.fov_y < math.pi,
                 f"{prefix}.fov_y must be in (0, pi) rad (got {self.fov_y})")
-        positive(self.period, f"{prefix}.period")
+        # Bounds: period in [1 ms, 1 s] (the slope estimate it feeds is used at 100 Hz;
+        # slower than 1 Hz is no estimate), depth_noise <= 0.1 m at 1 m (10 %).
+        in_range(self.period, 0.001, 1.0, f"{prefix}.period", " s")
         positive(self.near, f"{prefix}.near")
         finite(self.far, f"{prefix}.far")
         require(self.far > self.near,
                 f"{prefix}.far must be > {prefix}.near (got far {self.far}, near {self.near})")
-        non_negative(self.depth_noise, f"{prefix}.depth_noise")
+        in_range(self.depth_noise, 0.0, 0.1, f"{prefix}.depth_noise", " m")
         integer(self.noise_seed, f"{prefix}.noise_seed", low=0, high=2**31 - 1)
 
     def camera_info(self) -> CameraInfo:

@@ -20,10 +20,18 @@ from guide_diagram.evaluation import plots
 from guide_diagram.log_format import LOG_FILE, SUMMARY_FILE
 
 
+def _umask_mode(fd: int) -> None:
+    """Give a mkstemp file (0600) the mode a plain open() would (0666 less the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)
+
+
 def _atomic(path: Path, write: Callable[[Path], None]) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    _umask_mode(fd)
     os.close(fd)
     try:
         write(Path(tmp))
@@ -51,6 +59,20 @@ def strict_json(obj: object) -> object:
     return obj
 
 
+def non_finite_notes(obj: object, prefix: str = "") -> list[str]:
+    """One note per non-finite number in ``obj`` (which strict JSON writes as null)."""
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return [f"{prefix or 'value'} is {obj!r} (not computable from this run), written as null"]
+    if isinstance(obj, dict):
+        return [n for k, v in obj.items() for n in non_finite_notes(v, f"{prefix}{k}" if not
+                prefix else f"{prefix}.{k}")]
+    if isinstance(obj, (list, tuple)):
+        return [n for i, v in enumerate(obj) for n in non_finite_notes(v, f"{prefix}[{i}]")]
+    return []
+
+
 def write_json_atomic(path: Path, obj: object) -> None:
     """Strict JSON (sorted keys, indented) to ``path``, atomically."""
     text = json.dumps(strict_json(obj), indent=2, sort_keys=True, allow_nan=False) + "\n"
@@ -72,6 +94,7 @@ def figure_path_writer(path: Path, draw: Callable[[Path], None]) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    _umask_mode(fd)
     os.close(fd)
     try:
         draw(Path(tmp))

@@ -8,6 +8,7 @@ alone (:func:`guide_diagram.robot.walking.simulate_walk`).
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path as FilePath
 
@@ -20,14 +21,40 @@ from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE, summarize
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.walking import has_fallen, simulate_walk
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
-from guide_diagram.sim.outputs import write_outputs, write_text_atomic, write_walk_outputs
-from guide_diagram.sim.scenario import Scenario
+from guide_diagram.sim.outputs import (
+    non_finite_notes,
+    write_outputs,
+    write_text_atomic,
+    write_walk_outputs,
+)
+from guide_diagram.sim.run_folder import (
+    check_output_file,
+    check_run_folder,
+    finish_writing,
+    locked,
+    start_writing,
+)
+from guide_diagram.sim.scenario import MAX_DURATION, Scenario
 from guide_diagram.sim.visualization import local_meshcat
 from guide_diagram.world import terrain
 from guide_diagram.world.ground_truth import true_slope_log
 
 #: A guided run ends this long after the reference reaches the end of the path [s].
 LINGER_AFTER_COMPLETION = 2.0
+#: On the ideal base a run has run away (and ends, failed) when the base moves faster
+#: than this many times the path speed ...
+RUNAWAY_SPEED_FACTOR = 3.0
+#: ... or is farther than this from its reference [m].
+RUNAWAY_TRACKING_ERROR = 5.0
+
+
+def check_duration(duration: object) -> float:
+    """A run's duration: a finite number in (0, MAX_DURATION] s (ValueError otherwise)."""
+    ok = isinstance(duration, (int, float)) and not isinstance(duration, bool)
+    if not (ok and math.isfinite(duration) and 0 < duration <= MAX_DURATION):
+        raise ValueError(f"duration must be a finite number in (0, {MAX_DURATION:g}] s "
+                         f"(got {duration!r})")
+    return float(duration)
 
 
 def collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
@@ -45,12 +72,16 @@ def collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
 
 
 def add_run_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]:
-    """Ends the run when the robot falls (walking robot) or LINGER s after the path is done.
+    """Ends the run when the robot falls (walking robot), runs away (ideal base) or
+    LINGER s after the path is done.
 
     Checked every LOG_PERIOD of simulated time. Returns a dict that receives ``reason``
-    ("fell" or "completed") when the run ends early. The fall check reads ground truth
-    (torso height over the true terrain, and tilt): it only stops the run, it feeds
-    nothing back.
+    ("fell", "runaway" or "completed") when the run ends early. The fall check reads
+    ground truth (torso height over the true terrain, and tilt): it only stops the run,
+    it feeds nothing back. On the ideal base, which cannot fall, a base speed above
+    ``RUNAWAY_SPEED_FACTOR`` times the path speed or a tracking error above
+    ``RUNAWAY_TRACKING_ERROR`` is a runaway (e.g. a push far beyond the stopping force
+    drives it backwards for ever): a failed run, like a fall.
     """
     diagram = simulator.get_system()
     reference = diagram.GetSubsystemByName("path_reference")
@@ -61,6 +92,17 @@ def add_run_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]
     outcome: dict[str, str] = {}
     completed_at: list[float] = []
     next_check = [0.0]
+    watch = None
+    if walking is None and {"p_B", "p_R", "v_B"} <= set(built.loggers):
+        watch = {key: built.loggers[key] for key in ("p_B", "p_R", "v_B")}
+    max_speed = RUNAWAY_SPEED_FACTOR * built.path.speed
+
+    def ran_away(root_context) -> bool:
+        value = {key: logger.get_input_port().Eval(logger.GetMyContextFromRoot(root_context))
+                 for key, logger in watch.items()}
+        speed = math.hypot(value["v_B"][0], value["v_B"][1])
+        error = math.hypot(*(value["p_B"][:2] - value["p_R"][:2]))
+        return not (speed <= max_speed and error <= RUNAWAY_TRACKING_ERROR)
 
     def monitor(root_context) -> EventStatus:
         t = root_context.get_time()
@@ -72,6 +114,9 @@ def add_run_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]
             if has_fallen(x, float(terrain.height_at(terrain_params, x[4], x[5]))):
                 outcome["reason"] = "fell"
                 return EventStatus.ReachedTermination(diagram, "the robot fell")
+        if watch is not None and ran_away(root_context):
+            outcome["reason"] = "runaway"
+            return EventStatus.ReachedTermination(diagram, "the base ran away")
         s = arc_length.Eval(reference.GetMyContextFromRoot(root_context))[0]
         if s >= end_s:
             if not completed_at:
@@ -94,13 +139,36 @@ def run(
 ) -> tuple[dict[str, np.ndarray], dict]:
     """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
 
-    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures;
-    ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation
-    (a local Meshcat is created for it if none is given).
+    With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures
+    (:mod:`guide_diagram.sim.run_folder`: the folder is checked before simulating and
+    locked while the run writes to it; files of an earlier run are removed);
+    ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation (a
+    Meshcat bound to localhost is created for it if none is given). ``summary`` has
+    ``fell``, ``runaway`` (ideal base) and ``end_reason``; non-finite numbers are listed
+    in ``notes`` (summary.json writes them as null).
     """
-    duration = scenario.duration if duration is None else float(duration)
-    if not duration > 0:
-        raise ValueError(f"duration must be > 0 (got {duration})")
+    scenario.validate()
+    duration = check_duration(scenario.duration if duration is None else duration)
+    if record is not None:
+        check_output_file(record, "--record")
+    if out_dir is None:
+        return _run_checked(scenario, duration, None, meshcat, record)
+    check_run_folder(out_dir)
+    with locked(out_dir, "simulate"):
+        check_run_folder(out_dir)
+        return _run_checked(scenario, duration, FilePath(out_dir), meshcat, record)
+
+
+def _run_checked(*args) -> tuple[dict[str, np.ndarray], dict]:
+    """:func:`_run` on checked input: a ValueError from here on is not the input's fault."""
+    try:
+        return _run(*args)
+    except ValueError as e:
+        raise RuntimeError(f"the simulation failed on validated input: {e}") from e
+
+
+def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
+         meshcat: Meshcat | None, record) -> tuple[dict[str, np.ndarray], dict]:
     if scenario.walk_command:
         return _run_walk(scenario, duration, out_dir)
     if record is not None and meshcat is None:
@@ -110,30 +178,50 @@ def run(
     simulator.set_target_realtime_rate(0.0)
     end_reason = add_run_monitor(simulator, built)
     simulator.Initialize()
+    reserve_logs(built, simulator.get_context(), duration)
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     wall_time_start = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall_time_s = time.perf_counter() - wall_time_start
-    if record is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        write_text_atomic(FilePath(record), meshcat.StaticHtml())
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
         logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
     logs["fell"] = np.array(end_reason.get("reason") == "fell")
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
+    summary["runaway"] = end_reason.get("reason") == "runaway"
+    summary["end_reason"] = end_reason.get("reason", "duration")
+    notes = non_finite_notes(summary)
+    if notes:
+        summary["notes"] = notes
     if out_dir is not None:
-        write_outputs(built, logs, summary, FilePath(out_dir))
+        start_writing(out_dir)
+    if record is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        write_text_atomic(FilePath(record), meshcat.StaticHtml())
+    if out_dir is not None:
+        write_outputs(built, logs, summary, out_dir)
+        finish_writing(out_dir)
     return logs, summary
+
+
+def reserve_logs(built: GuideDiagram, context, duration: float) -> None:
+    """Reserve each logger's samples for ``duration`` at once (no doubling reallocations).
+
+    A VectorLog grows by doubling its capacity (and copying); reserved, a log's memory is
+    exactly its samples, touched as they are written: 8 bytes per logged number per
+    LOG_PERIOD (about 30 kB per simulated second for a guided run).
+    """
+    samples = int(math.ceil(duration / LOG_PERIOD)) + 2
+    for logger in built.loggers.values():
+        logger.FindMutableLog(context).Reserve(samples)
 
 
 def _run_walk(
     scenario: Scenario, duration: float, out_dir: str | FilePath | None
 ) -> tuple[dict[str, np.ndarray], dict]:
     """The walking robot alone under a constant command (the ``walk-*`` scenarios)."""
-    scenario.validate()
     terrain_params = scenario.terrain if scenario.terrain.layout != "flat" else None
     logs, summary = simulate_walk(
         command=scenario.walk_command,
@@ -146,7 +234,9 @@ def _run_walk(
     summary = {"scenario": scenario.name, "locomotion": "trot",
                "requested_duration": duration, **summary}
     if out_dir is not None:
+        start_writing(out_dir)
         write_walk_outputs(logs, summary, FilePath(out_dir))
+        finish_writing(out_dir)
     return logs, summary
 
 

@@ -12,22 +12,24 @@ and the rule (see :mod:`guide_diagram.validation`).
 
 import dataclasses
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
-from pydrake.common.yaml import yaml_dump, yaml_load_data, yaml_load_file, yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from guide_diagram.control.admittance import AdmittanceParams
-from guide_diagram.control.path_config import PathConfig
+from guide_diagram.control.path_config import MAX_SPEED, PathConfig
 from guide_diagram.control.policies import POLICIES, PolicyParams
 from guide_diagram.control.tank import TankParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
 from guide_diagram.robot.model import PlantParams
+from guide_diagram.sim.yaml_check import check_yaml, read_yaml_file
 from guide_diagram.validation import finite_vector, integer, positive, require
 from guide_diagram.world.human import HumanParams
-from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
+from guide_diagram.world.scripted_wrench import MAX_WRENCH, ScriptedWrenchConfig
 from guide_diagram.world.slope_profile import SlopePoint
 from guide_diagram.world.terrain import TerrainParams
 
@@ -48,6 +50,10 @@ class Scenario:
     ``slope_source``: ``camera`` (RANSAC on the simulated depth camera, Sec. V) or
     ``profile`` (phi as a piecewise-linear function of the reference arc length, given by
     ``slope_profile``; a stand-in for quick studies of the policies).
+    ``seed`` (0 to 2**31 - 1): drives every random source of the run; ``slope.seed`` and
+    ``camera.noise_seed`` take its value unless the YAML sets them (:func:`derive_seeds`).
+    Bounds: ``duration`` in (0, MAX_DURATION] s, ``control_period`` in (0,
+    MAX_CONTROL_PERIOD] s, and each block's own (its ``validate``).
     """
 
     name: str = "custom"
@@ -103,9 +109,19 @@ class Scenario:
             point.validate(f"slope_profile[{i}]")
         require(len(self.walk_command) in (0, 3), "walk_command must be [] or [v_x, v_y, w_z]")
         finite_vector(self.walk_command, "walk_command")
+        if self.walk_command:
+            require(max(abs(v) for v in self.walk_command[:2]) <= MAX_SPEED,
+                    f"walk_command speeds v_x, v_y must be within +-{MAX_SPEED:g} m/s "
+                    f"(got {self.walk_command})")
+            require(abs(self.walk_command[2]) <= MAX_YAW_RATE,
+                    f"walk_command yaw rate w_z must be within +-{MAX_YAW_RATE:g} rad/s "
+                    f"(got {self.walk_command[2]})")
         require(len(self.walk_handle_force_W) in (0, 3),
                 "walk_handle_force_W must be [] or [f_x, f_y, f_z]")
         finite_vector(self.walk_handle_force_W, "walk_handle_force_W")
+        require(all(abs(v) <= MAX_WRENCH for v in self.walk_handle_force_W),
+                f"walk_handle_force_W entries must be within +-{MAX_WRENCH:g} N "
+                f"(got {self.walk_handle_force_W})")
         if self.walk_command:
             require(self.locomotion == "trot", "walk_command needs locomotion: trot")
         if self.slope_source == "profile":
@@ -120,6 +136,8 @@ class Scenario:
 MAX_DURATION = 3600.0
 #: Longest control period [s]: the admittance loop runs at 100 Hz (paper Sec. V).
 MAX_CONTROL_PERIOD = 0.05
+#: Largest commanded yaw rate of a ``walk_command`` [rad/s] (speeds: the path's MAX_SPEED).
+MAX_YAW_RATE = 3.0
 
 
 SCENARIO_DIR = FilePath(__file__).resolve().parent.parent / "scenarios"
@@ -171,11 +189,57 @@ def _load_error(e: Exception, raw_loader) -> str:
     return f"{name}: {e}" if name and name not in str(e) else str(e)
 
 
-def load_scenario(name_or_path: str | FilePath, overrides: str | None = None) -> Scenario:
-    """Load a built-in scenario by name, or a YAML file, then an optional YAML text override.
+def _sets(data: object, block: str, key: str) -> bool:
+    """Whether the YAML data ``data`` gives ``block.key`` explicitly."""
+    return isinstance(data, dict) and isinstance(data.get(block), dict) and key in data[block]
 
-    Raises ``ValueError`` naming the file and the problem (unknown keys, wrong types,
-    impossible values) before anything is simulated.
+
+#: The random sources a scenario's ``seed`` drives when the YAML does not set them.
+DERIVED_SEEDS: tuple[tuple[str, str], ...] = (("slope", "seed"), ("camera", "noise_seed"))
+
+
+def derive_seeds(scenario: Scenario, explicit: set[tuple[str, str]] = frozenset()) -> Scenario:
+    """The seed rule: every random source not set explicitly takes the scenario's ``seed``.
+
+    The random sources of a run are the RANSAC seed ``slope.seed`` and the depth-noise
+    seed ``camera.noise_seed`` (the simulated user and the scripted wrenches are
+    deterministic; a study's participants are drawn from the study seed,
+    :mod:`guide_diagram.study.trials`). Each one the YAML file or an override does not
+    set (``explicit``: (block, key) pairs that were given) is set to ``seed``, so the same
+    seed repeats a run bit for bit and another seed changes every random draw. With the
+    default seed 0 this is the value the fields had before the rule.
+    """
+    for block, key in DERIVED_SEEDS:
+        if (block, key) not in explicit:
+            setattr(getattr(scenario, block), key, scenario.seed)
+    return scenario
+
+
+def _load_text(text: str, source: str, defaults: Scenario | None) -> tuple[Scenario, object]:
+    """(scenario, raw data) of a checked YAML text; ValueError in one line naming ``source``."""
+    raw = check_yaml(text, source)
+    try:
+        if defaults is None:
+            scenario = yaml_load_typed(schema=Scenario, data=text)
+        else:
+            scenario = yaml_load_typed(schema=Scenario, data=text, defaults=defaults)
+    except (RuntimeError, ValueError, TypeError, AttributeError, KeyError) as e:
+        message = " ".join(_load_error(e, lambda: raw).split())
+        raise ValueError(f"{source}: {message}") from e
+    return scenario, raw
+
+
+def load_scenario(
+    name_or_path: str | FilePath, overrides: str | Sequence[str] | None = None
+) -> Scenario:
+    """Load a built-in scenario by name, or a YAML file, then YAML text overrides in order.
+
+    ``overrides`` is one YAML text or a list of them (each a mapping of fields, applied
+    in order, e.g. the CLI's ``--seed`` and ``--set``). The texts are checked first
+    (:mod:`guide_diagram.sim.yaml_check`: syntax, duplicate keys), then loaded with
+    Drake's typed loader, the seeds are derived (:func:`derive_seeds`) and the whole is
+    validated. Raises ``ValueError`` in one line naming the file (with line and column
+    for YAML errors), the field and the rule, before anything is simulated.
     """
     candidate = FilePath(name_or_path)
     if candidate.suffix in (".yaml", ".yml") or candidate.exists():
@@ -187,25 +251,23 @@ def load_scenario(name_or_path: str | FilePath, overrides: str | None = None) ->
                 f"unknown scenario {name_or_path!r}: not a file and not one of "
                 f"{builtin_scenarios()}"
             )
-    if not filename.exists():
-        raise ValueError(f"scenario file {filename} does not exist")
+    text = read_yaml_file(filename)
     source = f"scenario file {filename}"
-    try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(filename))
-    except (RuntimeError, ValueError, TypeError) as e:
-        message = _load_error(e, lambda: yaml_load_file(str(filename)))
-        raise ValueError(f"{source}: {message}") from e
-    if overrides:
-        source += " with overrides"
-        try:
-            scenario = yaml_load_typed(schema=Scenario, data=overrides, defaults=scenario)
-        except (RuntimeError, ValueError, TypeError) as e:
-            message = _load_error(e, lambda: yaml_load_data(overrides))
-            raise ValueError(f"{source}: in the overrides: {message}") from e
+    scenario, raw = _load_text(text, str(filename), None)
+    explicit = {pair for pair in DERIVED_SEEDS if _sets(raw, *pair)}
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    for override in overrides or []:
+        if not override or not override.strip():
+            continue
+        label = f"override {override.strip()!r}"
+        scenario, raw = _load_text(override, label, scenario)
+        explicit |= {pair for pair in DERIVED_SEEDS if _sets(raw, *pair)}
+        source = f"scenario file {filename} with overrides"
     if scenario.name == "custom":
         scenario.name = filename.stem
     try:
         scenario.validate()
     except ValueError as e:
         raise ValueError(f"{source}: {e}") from e
-    return scenario
+    return derive_seeds(scenario, explicit)

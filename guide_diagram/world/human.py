@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from guide_diagram.validation import finite, in_range, positive, require
+from guide_diagram.validation import finite, in_range, non_negative, positive, require
 
 HUMAN_EVENT_KINDS = ("stop", "hold_back", "pull_back")
 
@@ -58,9 +58,10 @@ class HumanEvent:
     def validate(self, prefix: str = "human.events") -> None:
         require(self.kind in HUMAN_EVENT_KINDS,
                  f"{prefix}.kind must be one of {HUMAN_EVENT_KINDS} (got {self.kind!r})")
-        require(self.start >= 0, f"{prefix}.start must be >= 0 (got {self.start})")
-        positive(self.duration, f"{prefix}.duration")
-        require(0.0 <= self.factor <= 1.0, f"{prefix}.factor must be in [0, 1]")
+        # Bounds: start finite and >= 0 s, duration in (0, 3600] s, factor in [0, 1].
+        non_negative(self.start, f"{prefix}.start")
+        in_range(self.duration, 1e-9, 3600.0, f"{prefix}.duration", " s")
+        in_range(self.factor, 0.0, 1.0, f"{prefix}.factor")
 
 
 @dataclass
@@ -110,6 +111,10 @@ class HumanParams:
         finite(self.lateral_ratio, f"{prefix}.lateral_ratio")
         require(0.0 < self.lateral_ratio <= 1.0,
                 f"{prefix}.lateral_ratio must be in (0, 1] (got {self.lateral_ratio})")
+        # Bounds: a person (10-300 kg), an arm no stiffer/more damped than 1e4 N/m, N s/m.
+        in_range(self.mass, 10.0, 300.0, f"{prefix}.mass", " kg")
+        in_range(self.arm_stiffness, 1e-9, 1e4, f"{prefix}.arm_stiffness", " N/m")
+        in_range(self.arm_damping, 1e-9, 1e4, f"{prefix}.arm_damping", " N s/m")
         in_range(self.preferred_speed, 0.05, 2.5, f"{prefix}.preferred_speed", " m/s")
         in_range(self.reaction_delay, 0.0, 2.0, f"{prefix}.reaction_delay", " s")
         in_range(self.oscillation_amplitude, 0.0, 100.0, f"{prefix}.oscillation_amplitude",

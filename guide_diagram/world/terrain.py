@@ -106,6 +106,8 @@ class TerrainParams:
         finite(self.slope_center_y, f"{prefix}.slope_center_y")
         for name in ("slope_length", "slope_width", "friction"):
             positive(getattr(self, name), f"{prefix}.{name}")
+        # Bound: a friction coefficient above 5 is not a ground.
+        require(self.friction <= 5.0, f"{prefix}.friction must be <= 5 (got {self.friction})")
         finite(self.max_angle_deg, f"{prefix}.max_angle_deg")
         require(0.0 < self.max_angle_deg <= 30.0,
                 f"{prefix}.max_angle_deg must be in (0, 30] deg (got {self.max_angle_deg})")

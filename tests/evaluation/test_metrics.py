@@ -229,7 +229,10 @@ def test_generic_metrics_by_hand():
     w_hat = np.column_stack([np.full(n, 3.0), np.full(n, -4.0), np.full(n, 9.0)])  # |f| = 5
     w_hat[n // 2, :2] = [12.0, 0.0]
     tank = np.linspace(0.5, 2.5, n)
-    logs = {"t": t, "s": s, "p_R": p_R, "p_B": p_B, "w_hat": w_hat, "tank": tank}
+    w_true = w_hat.copy()
+    w_true[n // 3, :2] = [0.0, -200.0]  # a push the low-pass smooths away
+    logs = {"t": t, "s": s, "p_R": p_R, "p_B": p_B, "w_hat": w_hat, "w_true": w_true,
+            "tank": tank}
     m = generic_metrics(built_for(scenario), logs)
     assert m["path_length"] == 10.0 and m["final_arc_length"] == 10.0
     assert m["completed"] is True
@@ -241,7 +244,8 @@ def test_generic_metrics_by_hand():
     assert m["tracking_error_max"] == pytest.approx(math.hypot(0.03, 0.12), rel=1e-12)
     # Interaction: the mean norm of the linear part of w_hat (tau_z left out).
     assert m["interaction"] == pytest.approx((5.0 * (n - 1) + 12.0) / n, rel=1e-12)
-    assert m["max_force"] == 12.0
+    assert m["max_force"] == 200.0  # the true handle force
+    assert m["max_force_estimate"] == 12.0  # the estimate's peak
     assert m["tank_min"] == 0.5 and m["tank_max"] == 2.5
     # Not completed: the reference stops 1 m short.
     logs["s"] = np.minimum(0.5 * t, 9.0)
