@@ -8,6 +8,8 @@ ledger of :mod:`guide_diagram.analysis.passivity` and writes ``passivity.json`` 
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +33,11 @@ def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     try:
         with np.load(log_path) as data:
             logs = {key: np.array(data[key]) for key in data.files}
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{log_path}: cannot be read ({e})") from e
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+        # A truncated or corrupt file (e.g. a run killed while writing it without the
+        # atomic writer): zipfile and zlib raise their own errors.
+        raise ValueError(f"{log_path}: cannot be read, truncated or not an npz file "
+                         f"({type(e).__name__}: {e})") from e
     missing = [key for key in REQUIRED_LOG_KEYS if key not in logs]
     if missing:
         raise ValueError(f"{log_path} lacks {missing} (a guided run of the admittance loop "
@@ -47,8 +52,10 @@ def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
         raise ValueError(f"{log_path}: t must be strictly increasing")
     try:
         summary = json.loads(summary_path.read_text())
-    except json.JSONDecodeError as e:
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ValueError(f"{summary_path}: not valid JSON ({e})") from e
+    if not isinstance(summary, dict):
+        raise ValueError(f"{summary_path}: must hold a JSON object")
     adm = summary.get("admittance")
     if not isinstance(adm, dict) or any(k not in adm for k in REQUIRED_ADMITTANCE_KEYS):
         raise ValueError(f"{summary_path}: admittance must hold {list(REQUIRED_ADMITTANCE_KEYS)}")
@@ -56,13 +63,24 @@ def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
 
 
 def analyze_run(run_dir: str | Path, write: bool = True) -> dict:
-    """Analyse ``run_dir``; with ``write`` also writes passivity.json and passivity.png."""
+    """Analyse ``run_dir``; with ``write`` also writes passivity.json and passivity.png.
+
+    Both are written under a temporary name and renamed, and added to the folder's
+    manifest (:mod:`guide_diagram.sim.run_folder`), so a later run into the folder
+    removes them with the rest of the old run's files.
+    """
     logs, summary = load_run(run_dir)
     result, ledger = analyze_logs(logs, summary)
     if write:
+        from guide_diagram.sim.outputs import figure_path_writer, write_json_atomic
+        from guide_diagram.sim.run_folder import add_to_manifest, locked
+
         run = Path(run_dir)
-        (run / "passivity.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
-        plot_passivity(ledger, result, run / "passivity.png")
+        with locked(run, "analysis"):
+            write_json_atomic(run / "passivity.json", result)
+            figure_path_writer(run / "passivity.png",
+                               lambda tmp: plot_passivity(ledger, result, tmp))
+            add_to_manifest(run, ["passivity.json", "passivity.png"])
     return result
 
 

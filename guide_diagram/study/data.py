@@ -18,6 +18,7 @@ Choices where the paper is silent:
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -81,31 +82,57 @@ def _parse_metric(path: str, line: int, metric: str, text: str) -> float:
 
 
 def _read_rows(path: str) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
-    """Header column index and (line number, stripped fields) of the non-blank rows."""
-    with open(path, newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            raise ValueError(f"{path}: empty file, expected a header {','.join(CSV_COLUMNS)}")
-        names = [h.strip() for h in header]
-        duplicated = sorted({n for n in names if names.count(n) > 1 and n})
-        if duplicated:
-            raise ValueError(f"{path}: line 1: duplicate column(s) {duplicated}")
-        missing = [c for c in CSV_COLUMNS if c not in names]
-        if missing:
+    """Header column index and (line number, stripped fields) of the non-blank rows.
+
+    A missing file, a folder, an unreadable file, bytes that are not UTF-8 text and
+    malformed CSV (a NUL byte, an unclosed quote) are ValueErrors naming the file (and
+    the line).
+    """
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"{path}: the study CSV does not exist")
+    if p.is_dir():
+        raise ValueError(f"{path}: is a folder, not a study CSV")
+    try:
+        raw = p.read_bytes()
+    except OSError as e:
+        raise ValueError(f"{path}: cannot be read ({e.strerror or e})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = raw[: e.start].count(b"\n") + 1
+        raise ValueError(f"{path}: line {line}: not UTF-8 text (byte 0x{raw[e.start]:02x} at "
+                         f"offset {e.start}); a study CSV is a text file") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return _parse_rows(path, reader)
+    except csv.Error as e:
+        raise ValueError(f"{path}: line {reader.line_num}: malformed CSV ({e})") from None
+
+
+def _parse_rows(path: str, reader) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
+    header = next(reader, None)
+    if header is None:
+        raise ValueError(f"{path}: empty file, expected a header {','.join(CSV_COLUMNS)}")
+    names = [h.strip() for h in header]
+    duplicated = sorted({n for n in names if names.count(n) > 1 and n})
+    if duplicated:
+        raise ValueError(f"{path}: line 1: duplicate column(s) {duplicated}")
+    missing = [c for c in CSV_COLUMNS if c not in names]
+    if missing:
+        raise ValueError(
+            f"{path}: line 1: missing column(s) {missing}; required {list(CSV_COLUMNS)}"
+        )
+    rows = []
+    for fields in reader:
+        if not any(x.strip() for x in fields):
+            continue
+        if len(fields) != len(names):
             raise ValueError(
-                f"{path}: line 1: missing column(s) {missing}; required {list(CSV_COLUMNS)}"
+                f"{path}: line {reader.line_num}: {len(fields)} fields, "
+                f"the header has {len(names)}"
             )
-        rows = []
-        for fields in reader:
-            if not any(x.strip() for x in fields):
-                continue
-            if len(fields) != len(names):
-                raise ValueError(
-                    f"{path}: line {reader.line_num}: {len(fields)} fields, "
-                    f"the header has {len(names)}"
-                )
-            rows.append((reader.line_num, [x.strip() for x in fields]))
+        rows.append((reader.line_num, [x.strip() for x in fields]))
     return {n: i for i, n in enumerate(names)}, rows
 
 

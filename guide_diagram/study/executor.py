@@ -11,6 +11,11 @@ an exception:
   separate one-worker pool and only the one that kills it again is recorded as crashed.
 * On dask, a task whose worker died is rescheduled by the scheduler and recorded when
   dask gives up (``KilledWorker``).
+
+Both report what happened to ``on_incident(spec, event)`` when given: ``"worker_died"``
+(the trial was running when its worker process died; it is retried alone) and
+``"crashed"`` (it killed its worker again when alone, or dask gave up on it): the study
+records them in ``study.json`` (:func:`guide_diagram.study.run.run_study`).
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ DASK_CONNECT_TIMEOUT = "20s"
 def _run_local(
     specs: Sequence[TrialSpec], trial_fn: Callable[[TrialSpec], dict], workers: int,
     emit: Callable[[dict], None],
+    on_incident: Callable[[TrialSpec, str], None] | None = None,
 ) -> None:
     """Run ``specs`` on ``workers`` spawned processes; isolate trials that kill a worker.
 
@@ -44,6 +50,7 @@ def _run_local(
     deadlock on Python 3.11-3.13 (CPython issue gh-115634).
     """
     context = multiprocessing.get_context("spawn")
+    incident = on_incident or (lambda spec, event: None)
 
     def new_pool(n: int) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=n, mp_context=context)
@@ -89,7 +96,9 @@ def _run_local(
                 try:
                     emit(future.result())
                 except BrokenProcessPool as e:
+                    incident(spec, "worker_died")
                     if owner is quarantine:
+                        incident(spec, "crashed")
                         emit(failed_row(spec, f"worker process died ({e})"))
                         quarantine = None
                     else:
@@ -106,6 +115,7 @@ def _run_local(
                 if future.done() and not future.cancelled() and future.exception() is None:
                     emit(future.result())
                 else:
+                    incident(spec, "worker_died")
                     suspects.append(spec)
             if id(pool) in broken:
                 pool, pool_trials = new_pool(workers), 0
@@ -118,6 +128,7 @@ def _run_local(
 def _run_dask(
     specs: Sequence[TrialSpec], trial_fn: Callable[[TrialSpec], dict], address: str,
     emit: Callable[[dict], None],
+    on_incident: Callable[[TrialSpec, str], None] | None = None,
 ) -> None:
     """Run ``specs`` on the dask.distributed scheduler at ``address``."""
     from distributed import Client, as_completed
@@ -133,6 +144,8 @@ def _run_dask(
             try:
                 emit(future.result())
             except Exception as e:  # noqa: BLE001 (KilledWorker, or raised by trial_fn)
+                if type(e).__name__ == "KilledWorker" and on_incident is not None:
+                    on_incident(spec, "crashed")
                 emit(failed_row(spec, e))
             future.release()
     finally:

@@ -198,12 +198,18 @@ def write_analysis(
     Raises:
         ValueError: for invalid data (see :func:`guide_diagram.study.data.load_study_csv`).
     """
+    from guide_diagram.sim.outputs import figure_path_writer, write_text_atomic
+
     data = load_study_csv(csv_path, drop_incomplete)
     result = analyze_data(data)
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    write_json(result, out / "friedman.json")
-    write_json(describe_data(data), out / "descriptive.json")
-    (out / "tables.md").write_text(tables_markdown(result, str(csv_path), data.dropped))
-    plot_boxplots(data, result, out / "boxplots.png")
+    # Each file under a temporary name, then renamed (sim/outputs.py).
+    for name, obj in (("friedman.json", result), ("descriptive.json", describe_data(data))):
+        write_text_atomic(out / name, json.dumps(_json_safe(obj), indent=2,
+                                                 allow_nan=False) + "\n")
+    write_text_atomic(out / "tables.md", tables_markdown(result, str(csv_path), data.dropped))
+    figure_path_writer(out / "boxplots.png", lambda tmp: plot_boxplots(data, result, tmp))
     return result

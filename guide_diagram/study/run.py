@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from guide_diagram.sim.run_folder import locked
 from guide_diagram.study.design import DESIGNS, FACTORS, design_tests, level_labels
 from guide_diagram.study.executor import _run_dask, _run_local
 from guide_diagram.study.stats import friedman_table, level_means
@@ -47,6 +48,9 @@ from guide_diagram.study.trials import (
     run_trial,
     trial_specs,
 )
+
+#: The ``study.json`` entry listing the trials whose worker process died.
+INCIDENTS_KEY = "worker_incidents"
 
 
 @dataclass(frozen=True)
@@ -125,7 +129,20 @@ def run_study(
     _validate(design, participants, seed, workers, dask_address, locomotion, duration)
     duration = None if duration is None else float(duration)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out_dir: {out} exists and is not a folder")
+    with locked(out, "study run"):
+        return _run_locked(out, design, participants, seed, workers, dask_address,
+                           locomotion, duration, progress, trial_fn, on_row)
+
+
+def _run_locked(
+    out: Path, design: str, participants: int, seed: int, workers: int | None,
+    dask_address: str | None, locomotion: str, duration: float | None, progress: bool,
+    trial_fn: Callable[[TrialSpec], dict], on_row: Callable[[dict], None] | None,
+) -> StudyRunResult:
+    """:func:`run_study` while holding the folder's lock."""
+    previous = _previous_incidents(out)
     settings = {"design": design, "seed": seed, "locomotion": locomotion,
                 "duration": duration, "participants": participants}
     check_settings(out, settings)
@@ -154,16 +171,66 @@ def run_study(
             if on_row is not None:
                 on_row(row)
 
-        if todo and dask_address is not None:
-            _run_dask(todo, trial_fn, dask_address, emit)
-        elif todo:
-            n = workers or os.cpu_count() or 1
-            _run_local(todo, trial_fn, min(n, len(todo)), emit)
+        incidents: dict[str, dict] = {}
+
+        def on_incident(spec: TrialSpec, event: str) -> None:
+            entry = incidents.setdefault(f"{spec.subject}/{spec.test}", {
+                "subject": spec.subject, "test": spec.test, "worker_deaths": 0,
+                "retries": 0, "crashed": False})
+            if event == "worker_died":
+                entry["worker_deaths"] += 1
+                entry["retries"] += 1
+            elif event == "crashed":
+                entry["crashed"] = True
+                entry["retries"] -= 1  # it was not retried after killing its worker again
+
+        try:
+            if todo and dask_address is not None:
+                _run_dask(todo, trial_fn, dask_address, emit, on_incident)
+            elif todo:
+                n = workers or os.cpu_count() or 1
+                _run_local(todo, trial_fn, min(n, len(todo)), emit, on_incident)
+        finally:
+            if incidents or previous:  # check_settings rewrote study.json without them
+                _record_incidents(out, previous, incidents)
     return StudyRunResult(
         trials_csv=trials_path, n_trials=len(specs), skipped=len(specs) - len(todo),
         ran=len(todo), failed=counts["failed"], fell=counts["fell"],
         wall_time_s=time.perf_counter() - wall_time_start,
     )
+
+
+def _previous_incidents(out: Path) -> dict[str, dict]:
+    try:
+        old = json.loads((out / SETTINGS_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
+    found = old.get(INCIDENTS_KEY) if isinstance(old, dict) else None
+    return {f"{e['subject']}/{e['test']}": e for e in found} if isinstance(found, list) else {}
+
+
+def _record_incidents(out: Path, previous: dict[str, dict], new: dict[str, dict]) -> None:
+    """Add the worker deaths of this run to ``study.json`` (counts summed over reruns).
+
+    ``study.json`` then lists, under :data:`INCIDENTS_KEY`, each trial that was running
+    when a worker process died: ``worker_deaths`` (how often), ``retries`` (how often it
+    was run again) and ``crashed`` (it killed its worker when run alone: its row in
+    trials.csv has the error).
+    """
+    from guide_diagram.sim.outputs import write_json_atomic
+
+    merged = {key: dict(value) for key, value in previous.items()}
+    for key, entry in new.items():
+        if key in merged:
+            for count in ("worker_deaths", "retries"):
+                merged[key][count] = merged[key].get(count, 0) + entry[count]
+            merged[key]["crashed"] = entry["crashed"]
+        else:
+            merged[key] = entry
+    path = out / SETTINGS_FILE
+    settings = json.loads(path.read_text())
+    settings[INCIDENTS_KEY] = sorted(merged.values(), key=lambda e: (e["subject"], e["test"]))
+    write_json_atomic(path, settings)
 
 
 # ------------------------------------------------------------------------- analysis

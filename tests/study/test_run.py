@@ -156,11 +156,11 @@ def test_cli_rejects_bad_arguments(tmp_path, capsys, args, message):
 
 
 @pytest.mark.parametrize("args", [["--design", "l27"], ["--locomotion", "fly"], []])
-def test_cli_parser_rejects_unknown_choices_and_missing_out(tmp_path, args):
+def test_cli_parser_rejects_unknown_choices_and_missing_out(tmp_path, capsys, args):
     out = [] if not args else ["--out", str(tmp_path)]
-    with pytest.raises(SystemExit) as e:
-        cli.main(["study", "run", *args, *out])
-    assert e.value.code == 2
+    assert cli.main(["study", "run", *args, *out]) == 2  # one line, no usage dump
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "error" in err
 
 
 @pytest.mark.slow
