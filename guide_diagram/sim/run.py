@@ -178,7 +178,6 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
     simulator.set_target_realtime_rate(0.0)
     end_reason = add_run_monitor(simulator, built)
     simulator.Initialize()
-    reserve_logs(built, simulator.get_context(), duration)
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     wall_time_start = time.perf_counter()
@@ -204,18 +203,6 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
         write_outputs(built, logs, summary, out_dir)
         finish_writing(out_dir)
     return logs, summary
-
-
-def reserve_logs(built: GuideDiagram, context, duration: float) -> None:
-    """Reserve each logger's samples for ``duration`` at once (no doubling reallocations).
-
-    A VectorLog grows by doubling its capacity (and copying); reserved, a log's memory is
-    exactly its samples, touched as they are written: 8 bytes per logged number per
-    LOG_PERIOD (about 30 kB per simulated second for a guided run).
-    """
-    samples = int(math.ceil(duration / LOG_PERIOD)) + 2
-    for logger in built.loggers.values():
-        logger.FindMutableLog(context).Reserve(samples)
 
 
 def _run_walk(

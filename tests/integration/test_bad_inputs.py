@@ -10,8 +10,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import pytest
-
 from guide_diagram import cli
 from guide_diagram.sim.run_folder import LOCK_FILE, locked
 
@@ -87,7 +85,7 @@ SETS = {
     "tank e_init above e_max": "tank: {e_init: 5.0, e_max: 3.0}",
     "policy alpha3 >= alpha0": "policy: {alpha0: 1.0, alpha3: 1.0}",
     "terrain friction 1e9": "terrain: {friction: 1.0e9}",
-    "terrain angle 80": "terrain: {layout: uphill, max_angle_deg: 80.0}",
+    "terrain angle 80": "terrain: {layout: playground, max_angle_deg: 80.0}",
     "plant time step 1": "plant: {time_step: 1.0}",
     "seed float": "seed: 1.5",
     "empty segments": "path: {segments: []}",
@@ -182,7 +180,7 @@ def _cases(tmp_path: Path) -> list[tuple[str, list[str], Path]]:
     for name, log, summary in (
         ("truncated log.npz", b"PK\x03\x04" + os.urandom(100), "{}"),
         ("log.npz random bytes", os.urandom(300), "{}"),
-        ("summary not JSON", None, "{not json"),
+        ("log.npz without the loop keys", None, "{not json"),
     ):
         run = runs / name.replace(" ", "_")
         run.mkdir(parents=True)
