@@ -138,6 +138,53 @@ def test_analyze_trials_matches_study_analyze_on_l9_and_reads_the_full_design(tm
         study_run.analyze_trials(tmp_path / "full" / "trials.csv", design="l9")
 
 
+# ------------------------------------------------------------------- faults, locking
+
+
+def test_a_killed_worker_is_recorded_in_study_json(tmp_path):
+    result = study_run.run_study(tmp_path, participants=1, seed=0, workers=2,
+                                 locomotion="ideal", progress=False, trial_fn=faulty_trial)
+    assert result.ran == 9 and result.failed == 2  # test 2 raised, test 5 killed its worker
+    rows = _by_key(_rows(tmp_path / "trials.csv"))
+    assert len(rows) == 9 and "worker process died" in rows[("S01", 5)]["error"]
+    incidents = json.loads((tmp_path / "study.json").read_text())["worker_incidents"]
+    killer = [e for e in incidents if e["test"] == 5]
+    assert killer == [{"subject": "S01", "test": 5, "worker_deaths": 2, "retries": 1,
+                       "crashed": True}]
+    # Trials that shared the broken pool were retried and completed.
+    assert all(not e["crashed"] and e["retries"] == e["worker_deaths"] for e in incidents
+               if e["test"] != 5)
+    # A resume keeps the record.
+    study_run.run_study(tmp_path, participants=1, seed=0, workers=1, locomotion="ideal",
+                        progress=False, trial_fn=fake_trial)
+    again = json.loads((tmp_path / "study.json").read_text())["worker_incidents"]
+    assert again == incidents
+
+
+def test_a_second_study_run_into_the_same_folder_is_refused(tmp_path, capsys):
+    second: list[str] = []
+
+    def start_another(row):
+        if not second:  # while the first run holds the folder
+            try:
+                study_run.run_study(tmp_path, participants=1, seed=0, workers=1,
+                                    locomotion="ideal", progress=False, trial_fn=fake_trial)
+                second.append("ran")
+            except ValueError as e:
+                second.append(str(e))
+            second.append(str(cli.main(["study", "run", "--participants", "1", "--seed", "0",
+                                        "--locomotion", "ideal", "--out", str(tmp_path)])))
+
+    result = study_run.run_study(tmp_path, participants=1, seed=0, workers=1,
+                                 locomotion="ideal", progress=False, trial_fn=fake_trial,
+                                 on_row=start_another)
+    assert "in use by another guide-dog study run" in second[0]
+    assert second[1] == "2" and "in use" in capsys.readouterr().err
+    assert result.ran == 9
+    rows = _rows(tmp_path / "trials.csv")
+    assert len(rows) == 9 and len(_by_key(rows)) == 9  # no duplicate rows
+
+
 # ------------------------------------------------------------------------ CLI errors
 
 
