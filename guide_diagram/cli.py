@@ -41,6 +41,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.outputs import strict_json
     from guide_diagram.sim.run import check_duration, run
     from guide_diagram.sim.run_folder import check_output_dir, check_output_file, check_run_folder
     from guide_diagram.sim.scenario import load_scenario
@@ -70,7 +71,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"Meshcat: {meshcat.web_url()} (listening on {args.meshcat_host})")
     _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
                      record=args.record)
-    print(json.dumps(summary, indent=2, sort_keys=True))
+    print(json.dumps(strict_json(summary), indent=2, sort_keys=True))
     print(f"wrote {out}/log.npz, {out}/summary.json and figures")
     if args.record:
         print(f"wrote {args.record}")

@@ -215,9 +215,12 @@ def derive_seeds(scenario: Scenario, explicit: set[tuple[str, str]] = frozenset(
     return scenario
 
 
-def _load_text(text: str, source: str, defaults: Scenario | None) -> tuple[Scenario, object]:
-    """(scenario, raw data) of a checked YAML text; ValueError in one line naming ``source``."""
+def _load_text(text: str, source: str, defaults: Scenario | None,
+               typed_source: str | None = None) -> tuple[Scenario, object]:
+    """(scenario, raw data) of a checked YAML text; ValueError in one line naming ``source``
+    (``typed_source`` for the typed loader's errors, default ``source``)."""
     raw = check_yaml(text, source)
+    source = typed_source or source
     try:
         if defaults is None:
             scenario = yaml_load_typed(schema=Scenario, data=text)
@@ -261,7 +264,9 @@ def load_scenario(
         if not override or not override.strip():
             continue
         label = f"override {override.strip()!r}"
-        scenario, raw = _load_text(override, label, scenario)
+        scenario, raw = _load_text(override, label, scenario,
+                                   f"scenario file {filename} with overrides: in the overrides "
+                                   f"({override.strip()!r})")
         explicit |= {pair for pair in DERIVED_SEEDS if _sets(raw, *pair)}
         source = f"scenario file {filename} with overrides"
     if scenario.name == "custom":

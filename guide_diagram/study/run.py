@@ -49,6 +49,9 @@ from guide_diagram.study.trials import (
     trial_specs,
 )
 
+#: Longest trial [s]: ``guide_diagram.sim.scenario.MAX_DURATION`` (not imported here: it
+#: would load Drake in the process that only dispatches trials; a test holds them equal).
+MAX_TRIAL_DURATION = 3600.0
 #: The ``study.json`` entry listing the trials whose worker process died.
 INCIDENTS_KEY = "worker_incidents"
 
@@ -88,8 +91,10 @@ def _validate(
     if locomotion not in LOCOMOTIONS:
         raise ValueError(f"locomotion must be one of {LOCOMOTIONS} (got {locomotion!r})")
     if duration is not None and not (isinstance(duration, int | float) and duration > 0
-                                     and np.isfinite(duration)):
-        raise ValueError(f"duration must be a number > 0 [s] or None (got {duration!r})")
+                                     and np.isfinite(duration)
+                                     and duration <= MAX_TRIAL_DURATION):
+        raise ValueError(f"duration must be a number > 0 [s] and <= {MAX_TRIAL_DURATION:g} s, "
+                         f"or None (got {duration!r})")
 
 
 def run_study(

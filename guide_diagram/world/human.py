@@ -111,8 +111,8 @@ class HumanParams:
         finite(self.lateral_ratio, f"{prefix}.lateral_ratio")
         require(0.0 < self.lateral_ratio <= 1.0,
                 f"{prefix}.lateral_ratio must be in (0, 1] (got {self.lateral_ratio})")
-        # Bounds: a person (10-300 kg), an arm no stiffer/more damped than 1e4 N/m, N s/m.
-        in_range(self.mass, 10.0, 300.0, f"{prefix}.mass", " kg")
+        # Bounds: an arm no stiffer/more damped than 1e4 N/m, N s/m. The mass is only
+        # finite and > 0: a huge one is an immovable user (a test device), not nonsense.
         in_range(self.arm_stiffness, 1e-9, 1e4, f"{prefix}.arm_stiffness", " N/m")
         in_range(self.arm_damping, 1e-9, 1e4, f"{prefix}.arm_damping", " N s/m")
         in_range(self.preferred_speed, 0.05, 2.5, f"{prefix}.preferred_speed", " m/s")

@@ -73,7 +73,7 @@ SETS = {
     "oscillation NaN": "human: {enabled: true, oscillation_amplitude: .nan}",
     "reaction delay inf": "human: {enabled: true, reaction_delay: .inf}",
     "reaction delay 1e7": "human: {enabled: true, reaction_delay: 1.0e7}",
-    "human mass 1e9": "human: {mass: 1.0e9}",
+    "human arm stiffness 1e9": "human: {arm_stiffness: 1.0e9}",
     "human event at inf": "human: {events: [{kind: stop, start: .inf, duration: 1.0}]}",
     "human event kind": "human: {events: [{kind: dance}]}",
     "slope seed too large": "slope: {seed: 99999999999}",

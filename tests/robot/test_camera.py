@@ -62,8 +62,10 @@ def test_params_validation():
         CameraParams(fov_y=4.0)
     with pytest.raises(ValueError, match=r"camera\.far must be > camera\.near"):
         CameraParams(near=1.0, far=0.5)
-    with pytest.raises(ValueError, match=r"camera\.period must be a finite number > 0"):
+    with pytest.raises(ValueError, match=r"camera\.period must be in \[0\.001, 1\] s"):
         CameraParams(period=0.0)
+    with pytest.raises(ValueError, match=r"camera\.period must be in \[0\.001, 1\] s"):
+        CameraParams(period=100.0)  # no estimate at all in a run
 
 
 def test_look_rotation_is_drake_camera_convention():
@@ -306,8 +308,10 @@ def test_depth_noise_statistics_and_reproducibility():
     assert not np.array_equal(z0, z1)  # a new frame, new noise
     context.SetTime(0.0)
     np.testing.assert_array_equal(depths(), z0)  # a function of (seed, time)
-    with pytest.raises(ValueError, match=r"camera\.depth_noise must be a finite number >= 0"):
+    with pytest.raises(ValueError, match=r"camera\.depth_noise must be in \[0, 0\.1\] m"):
         CameraParams(depth_noise=-0.1).validate()
+    with pytest.raises(ValueError, match=r"camera\.depth_noise must be a finite number"):
+        CameraParams(depth_noise=math.nan).validate()
 
 
 def test_noisy_camera_still_reads_the_slope():

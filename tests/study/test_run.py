@@ -193,6 +193,7 @@ def test_a_second_study_run_into_the_same_folder_is_refused(tmp_path, capsys):
     (["--workers", "0"], "workers must be an integer >= 1"),
     (["--seed", "-1"], "seed must be an integer >= 0"),
     (["--duration", "-2"], "duration must be a number > 0"),
+    (["--duration", "1e9"], "<= 3600 s"),
     (["--workers", "2", "--dask", "tcp://127.0.0.1:1"], "exclude each other"),
 ])
 def test_cli_rejects_bad_arguments(tmp_path, capsys, args, message):
