@@ -152,19 +152,11 @@ def run(
     if record is not None:
         check_output_file(record, "--record")
     if out_dir is None:
-        return _run_checked(scenario, duration, None, meshcat, record)
+        return _run(scenario, duration, None, meshcat, record)
     check_run_folder(out_dir)
     with locked(out_dir, "simulate"):
         check_run_folder(out_dir)
-        return _run_checked(scenario, duration, FilePath(out_dir), meshcat, record)
-
-
-def _run_checked(*args) -> tuple[dict[str, np.ndarray], dict]:
-    """:func:`_run` on checked input: a ValueError from here on is not the input's fault."""
-    try:
-        return _run(*args)
-    except ValueError as e:
-        raise RuntimeError(f"the simulation failed on validated input: {e}") from e
+        return _run(scenario, duration, FilePath(out_dir), meshcat, record)
 
 
 def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
@@ -177,12 +169,15 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
     end_reason = add_run_monitor(simulator, built)
-    simulator.Initialize()
-    if record is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-    wall_time_start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    wall_time_s = time.perf_counter() - wall_time_start
+    try:  # the input was validated and the diagram built: a ValueError is not the input's
+        simulator.Initialize()
+        if record is not None:
+            meshcat.StartRecording(set_visualizations_while_recording=False)
+        wall_time_start = time.perf_counter()
+        simulator.AdvanceTo(duration)
+        wall_time_s = time.perf_counter() - wall_time_start
+    except ValueError as e:
+        raise RuntimeError(f"the simulation failed on validated input: {e}") from e
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
         logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])

@@ -60,7 +60,9 @@ class HumanEvent:
                  f"{prefix}.kind must be one of {HUMAN_EVENT_KINDS} (got {self.kind!r})")
         # Bounds: start finite and >= 0 s, duration in (0, 3600] s, factor in [0, 1].
         non_negative(self.start, f"{prefix}.start")
-        in_range(self.duration, 1e-9, 3600.0, f"{prefix}.duration", " s")
+        positive(self.duration, f"{prefix}.duration")
+        require(self.duration <= 3600.0,
+                f"{prefix}.duration must be <= 3600 s (got {self.duration})")
         in_range(self.factor, 0.0, 1.0, f"{prefix}.factor")
 
 

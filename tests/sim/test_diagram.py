@@ -220,7 +220,7 @@ def test_invalid_scenario_object_fails_in_the_builder(no_simulation):
     bad.tank.e_init = 9.0  # edited after construction: the builder validates again
     with pytest.raises(ValueError, match=r"tank must satisfy e_min < e_init <= e_max"):
         run(bad, duration=1.0)
-    with pytest.raises(ValueError, match="duration must be > 0"):
+    with pytest.raises(ValueError, match=r"duration must be a finite number in \(0, 3600\]"):
         run(load_scenario("stop-force-ideal"), duration=0.0)
     trot = load_scenario("stop-force", overrides="scripted_wrench: [{wrench_B: [0, 0, 5.0]}]\n")
     with pytest.raises(ValueError, match=r"scripted_wrench\[\*\]\.wrench_B\[2\]"):
