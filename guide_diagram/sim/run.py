@@ -46,6 +46,9 @@ LINGER_AFTER_COMPLETION = 2.0
 RUNAWAY_SPEED_FACTOR = 3.0
 #: ... or is farther than this from its reference [m].
 RUNAWAY_TRACKING_ERROR = 5.0
+#: Longest run ``record`` may animate [s]: a Meshcat recording keeps every frame in memory
+#: (measured: about 250 kB per simulated second on the ideal base, 30 frames/s).
+MAX_RECORD_DURATION = 300.0
 
 
 def check_duration(duration: object) -> float:
@@ -151,6 +154,9 @@ def run(
     duration = check_duration(scenario.duration if duration is None else duration)
     if record is not None:
         check_output_file(record, "--record")
+        if duration > MAX_RECORD_DURATION:
+            raise ValueError(f"--record animates at most {MAX_RECORD_DURATION:g} s (its frames "
+                             f"are kept in memory; got duration {duration:g} s)")
     if out_dir is None:
         return _run(scenario, duration, None, meshcat, record)
     check_run_folder(out_dir)

@@ -329,6 +329,8 @@ def check_settings(out_dir: Path, settings: dict) -> None:
             f"out_dir: {trials_path} exists without {SETTINGS_FILE}; it was not written by "
             "study run (or its settings are lost). Use another --out"
         )
-    settings_path.write_text(json.dumps(settings, indent=2, sort_keys=True) + "\n")
+    tmp = settings_path.with_name(f".{SETTINGS_FILE}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(settings, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, settings_path)  # never a truncated study.json
 
 

@@ -38,6 +38,8 @@ def test_run_refuses_a_locked_or_foreign_folder_before_building(tmp_path, monkey
         run_module.run(scenario, duration=1.0, out_dir=tmp_path / "foreign")
     with pytest.raises(ValueError, match="is a folder"):
         run_module.run(scenario, duration=1.0, record=tmp_path)
+    with pytest.raises(ValueError, match="--record animates at most 300 s"):
+        run_module.run(scenario, duration=301.0, record=tmp_path / "r.html")
 
 
 def test_a_normal_ideal_run_is_not_a_runaway():
