@@ -5,6 +5,7 @@ monitor ending a completed path.
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -13,7 +14,9 @@ import pytest
 import guide_diagram.sim.run as run_module
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.sim.run import run
-from guide_diagram.sim.scenario import Scenario, load_scenario
+from guide_diagram.sim.run_folder import locked
+from guide_diagram.sim.scenario import MAX_DURATION, Scenario, load_scenario
+from guide_diagram.study.run import MAX_TRIAL_DURATION
 from tests.sim.test_diagram import IDEAL_WITH_USER, TROT_WITH_USER
 
 #: The log.npz keys (guide_diagram.log_format): N x 3 and N.
@@ -117,7 +120,7 @@ def test_invalid_scenario_object_fails_in_the_builder(no_simulation):
     bad.tank.e_init = 9.0  # edited after construction: the builder validates again
     with pytest.raises(ValueError, match=r"tank must satisfy e_min < e_init <= e_max"):
         run(bad, duration=1.0)
-    with pytest.raises(ValueError, match="duration must be > 0"):
+    with pytest.raises(ValueError, match=r"duration must be a finite number in \(0, 3600\]"):
         run(load_scenario("stop-force-ideal"), duration=0.0)
     trot = load_scenario("stop-force", overrides="scripted_wrench: [{wrench_B: [0, 0, 5.0]}]\n")
     with pytest.raises(ValueError, match=r"scripted_wrench\[\*\]\.wrench_B\[2\]"):
@@ -175,3 +178,40 @@ def test_monitor_ends_a_completed_path_after_lingering():
     assert summary["simulated_time"] == pytest.approx(t_end)
     assert summary["completed"] and summary["time_to_complete"] == pytest.approx(t_completed)
     assert not logs["fell"] and not summary["fell"]
+
+
+# ----- reliability (merged)
+@pytest.mark.parametrize("bad", [0, -1.0, math.nan, math.inf, MAX_DURATION + 1, "5", True])
+def test_check_duration_refuses_nonsense(bad):
+    with pytest.raises(ValueError, match=r"duration must be a finite number in \(0, 3600\]"):
+        run_module.check_duration(bad)
+
+
+def test_check_duration_accepts_and_the_study_bound_is_the_same():
+    assert run_module.check_duration(2) == 2.0
+    assert run_module.check_duration(MAX_DURATION) == MAX_DURATION
+    assert MAX_TRIAL_DURATION == MAX_DURATION
+
+
+def test_run_refuses_a_locked_or_foreign_folder_before_building(tmp_path, monkeypatch):
+    def never(*args, **kwargs):
+        raise AssertionError("built the diagram")
+
+    monkeypatch.setattr(run_module, "build_guide_diagram", never)
+    scenario = load_scenario("stop-force-ideal")
+    with locked(tmp_path / "busy"), pytest.raises(ValueError, match="in use"):
+        run_module.run(scenario, duration=1.0, out_dir=tmp_path / "busy")
+    (tmp_path / "foreign").mkdir()
+    (tmp_path / "foreign" / "data.csv").write_text("x")
+    with pytest.raises(ValueError, match="did not write"):
+        run_module.run(scenario, duration=1.0, out_dir=tmp_path / "foreign")
+    with pytest.raises(ValueError, match="is a folder"):
+        run_module.run(scenario, duration=1.0, record=tmp_path)
+    with pytest.raises(ValueError, match="--record animates at most 300 s"):
+        run_module.run(scenario, duration=301.0, record=tmp_path / "r.html")
+
+
+def test_a_normal_ideal_run_is_not_a_runaway():
+    _, summary = run_module.run(load_scenario("stop-force-ideal"), duration=3.0)
+    assert summary["runaway"] is False and summary["end_reason"] == "duration"
+    assert summary["simulated_time"] == pytest.approx(3.0)
