@@ -81,7 +81,7 @@ def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
     result = analyze_run(args.run_dir)
     for key in ("storage_function", "max_storage_excess_J", "max_storage_excess_from_start_J",
                 "integration_error_J", "reference_supply_J", "passive", "passive_strict",
-                "injected_energy_J",
+                "injected_energy_J", "injected_energy_yaw_J", "tank_paid_yaw_J",
                 "base_port_max_storage_excess_J", "base_port_passive", "tracking_term_abs_J"):
         print(f"{key}: {result[key]}")
     print(f"wrote {args.run_dir}/passivity.json and passivity.png")

@@ -103,6 +103,13 @@ the command uses, :math:`(p_{C,k+1} - p_{B,k})^T K_P \hat w_k` (u_k is computed 
 p_C and the measured p_B; the logged p_C - p_B of one tick is :math:`-\dot p_C dt` in
 steady tracking, an artefact of the sampling).
 
+Yaw stiffness and damping (angular variable admittance). When the log holds ``c_k_yaw``
+and ``c_d_yaw`` (a run with a yaw policy, :mod:`guide_diagram.control.yaw_policies`), K and
+D use :math:`c_{k,\psi} k_\psi` and :math:`c_{d,\psi} d_\psi`; the stiffness injection then
+covers the yaw axis, :math:`\tfrac12 \Delta c_{k,\psi} k_\psi e_\psi^2`, and so does the
+tank's payment (``tank_injection``); ``injected_energy_yaw_J`` and ``tank_paid_yaw_J``
+report that part. Without them both factors are 1 (the paper's fixed yaw gains).
+
 Measured results are in ``docs/design.md`` (Passivity).
 """
 
@@ -156,9 +163,11 @@ def passivity_ledger(
     k_n, k_yaw = float(admittance["k_nominal"]), float(admittance["k_yaw"])
     d_n, d_yaw = float(admittance["d_nominal"]), float(admittance["d_yaw"])
     c_k, c_d = logs["c_k"].astype(float), logs["c_d"].astype(float)
+    c_k_yaw = logs["c_k_yaw"].astype(float) if "c_k_yaw" in logs else np.ones_like(c_k)
+    c_d_yaw = logs["c_d_yaw"].astype(float) if "c_d_yaw" in logs else np.ones_like(c_d)
     Md = np.array([m, m, izz])
-    Kd = np.column_stack([c_k * k_n, c_k * k_n, np.full_like(c_k, k_yaw)])
-    Dd = np.column_stack([c_d * d_n, c_d * d_n, np.full_like(c_d, d_yaw)])
+    Kd = np.column_stack([c_k * k_n, c_k * k_n, c_k_yaw * k_yaw])
+    Dd = np.column_stack([c_d * d_n, c_d * d_n, c_d_yaw * d_yaw])
     p_C, p_R, p_B = logs["p_C"], logs["p_R"], logs["p_B"]
     dp_C, dp_R = logs["dp_C"], logs["dp_R"]
     ep = pose_difference(p_C, p_R)
@@ -201,7 +210,9 @@ def passivity_ledger(
     e = logs["tank"].astype(float)
     ev_lin, ep_lin = ev[:-1, :2], ep[:-1, :2]
     tank_dissipation = dt * np.sum(Dd[:-1, :2] * ev_lin**2, axis=1)
-    tank_injection = 0.5 * np.diff(c_k) * k_n * np.sum(ep_lin**2, axis=1)
+    tank_injection_yaw = 0.5 * np.diff(c_k_yaw) * k_yaw * ep[:-1, 2] ** 2
+    tank_injection = 0.5 * np.diff(c_k) * k_n * np.sum(ep_lin**2, axis=1) + tank_injection_yaw
+    injection_yaw = 0.5 * (Kd[1:, 2] - Kk[:, 2]) * ep[1:, 2] ** 2
     tank_clip = np.diff(e) - (tank_dissipation - tank_injection)
     dissipation_linear = dissipation_axes[:, :2].sum(axis=1)
     hold = np.abs(reference - reference_continuous)
@@ -222,6 +233,8 @@ def passivity_ledger(
     return {
         "R": R,
         "t": t, "V": V, "e": e, "storage_total": storage_total, "c_k": c_k,
+        "c_k_yaw": c_k_yaw, "injection_yaw": injection_yaw,
+        "tank_injection_yaw": tank_injection_yaw,
         "P_C": P_C, "P_B": P_B, "P_track": P_track, "S": S, "S_B": S_B, "E": E,
         "W_C": W_C, "W_B": W_B, "dissipation": dissipation_axes.sum(axis=1),
         "dissipation_linear": dissipation_linear, "reference": reference,
@@ -312,6 +325,9 @@ def analyze_logs(logs: dict[str, np.ndarray], summary: dict) -> tuple[dict, dict
         "tank_max_J": float(L["e"].max()),
         "injected_energy_J": float(np.clip(L["injection"], 0.0, None).sum()),
         "released_energy_J": float(-np.clip(L["injection"], None, 0.0).sum()),
+        "injected_energy_yaw_J": float(np.clip(L["injection_yaw"], 0.0, None).sum()),
+        "tank_paid_yaw_J": float(L["tank_injection_yaw"].sum()),
+        "c_k_yaw_range": [float(L["c_k_yaw"].min()), float(L["c_k_yaw"].max())],
         "largest_injection_J": float(L["injection"][k_inj]),
         "largest_injection_t_s": float(t[k_inj + 1]),
         "reference_term_J": float(L["reference"].sum()),

@@ -110,6 +110,9 @@ def plot_passivity(ledger: dict, result: dict, path: str | Path) -> None:
     )
     ax = axes[3]
     ax.plot(t, ledger["c_k"], label="c_k applied")
+    if "c_k_yaw" in ledger and np.any(ledger["c_k_yaw"] != 1.0):
+        ax.plot(t, ledger["c_k_yaw"], label="c_k_yaw applied")
+        ax.legend(fontsize=8)
     ax.set_ylabel("stiffness scale")
     ax.set_xlabel("time [s]")
     for ax in axes:

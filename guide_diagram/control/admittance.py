@@ -219,6 +219,8 @@ class VariableAdmittance(LeafSystem):
         - robot_pose
         - stiffness_scale
         - damping_scale
+        - yaw_stiffness_scale (optional)
+        - yaw_damping_scale (optional)
         output_ports:
         - compliant_pose
         - compliant_velocity
@@ -234,6 +236,9 @@ class VariableAdmittance(LeafSystem):
     ``velocity_command`` are state outputs; ``pose_error`` (p_C - p_R), ``velocity_error``
     (dp_C - dp_R) and ``storage`` (eq. 7, with the current stiffness scale) depend on the
     state and on the reference/scale inputs, which are state outputs upstream.
+    ``yaw_stiffness_scale`` and ``yaw_damping_scale`` (angular variable admittance,
+    :mod:`guide_diagram.control.yaw_policies`) multiply k_psi and d_psi; left unconnected
+    they are 1 (the paper's fixed yaw gains).
     """
 
     def __init__(
@@ -265,6 +270,8 @@ class VariableAdmittance(LeafSystem):
         self._robot_pose_port = self.DeclareVectorInputPort("robot_pose", 3)
         self._stiffness_scale_port = self.DeclareVectorInputPort("stiffness_scale", 1)
         self._damping_scale_port = self.DeclareVectorInputPort("damping_scale", 1)
+        self._yaw_stiffness_scale_port = self.DeclareVectorInputPort("yaw_stiffness_scale", 1)
+        self._yaw_damping_scale_port = self.DeclareVectorInputPort("yaw_damping_scale", 1)
 
         pose0 = np.asarray(initial_pose, dtype=float)
         self._pose_index = self.DeclareDiscreteState(BasicVector(pose0))
@@ -290,17 +297,21 @@ class VariableAdmittance(LeafSystem):
                 self._reference_pose_port.ticket(),
                 self._reference_velocity_port.ticket(),
                 self._stiffness_scale_port.ticket(),
+                self._yaw_stiffness_scale_port.ticket(),
             },
         )
 
     # The diagonal of K(phi) and D(phi) for the given scales.
-    def stiffness_diag(self, c_k: float) -> np.ndarray:
+    def stiffness_diag(self, c_k: float, c_k_yaw: float = 1.0) -> np.ndarray:
         p = self._params
-        return np.array([c_k * p.k_nominal, c_k * p.k_nominal, p.k_yaw])
+        return np.array([c_k * p.k_nominal, c_k * p.k_nominal, c_k_yaw * p.k_yaw])
 
-    def damping_diag(self, c_d: float) -> np.ndarray:
+    def damping_diag(self, c_d: float, c_d_yaw: float = 1.0) -> np.ndarray:
         p = self._params
-        return np.array([c_d * p.d_nominal, c_d * p.d_nominal, p.d_yaw])
+        return np.array([c_d * p.d_nominal, c_d * p.d_nominal, c_d_yaw * p.d_yaw])
+
+    def _yaw_scale(self, port, context: Context) -> float:
+        return float(port.Eval(context)[0]) if port.HasValue(context) else 1.0
 
     def _state(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
         return (
@@ -320,8 +331,10 @@ class VariableAdmittance(LeafSystem):
             self._reference_acceleration_port.Eval(context),
             w_W,
             self._mass_diag,
-            self.stiffness_diag(self._stiffness_scale_port.Eval(context)[0]),
-            self.damping_diag(self._damping_scale_port.Eval(context)[0]),
+            self.stiffness_diag(self._stiffness_scale_port.Eval(context)[0],
+                                self._yaw_scale(self._yaw_stiffness_scale_port, context)),
+            self.damping_diag(self._damping_scale_port.Eval(context)[0],
+                              self._yaw_scale(self._yaw_damping_scale_port, context)),
             self._period,
         )
         state.get_mutable_vector(self._pose_index).SetFromVector(p_next)
@@ -343,4 +356,5 @@ class VariableAdmittance(LeafSystem):
         ep = pose_difference(p_C, self._reference_pose_port.Eval(context))
         ev = dp_C - self._reference_velocity_port.Eval(context)
         c_k = self._stiffness_scale_port.Eval(context)[0]
-        output.SetAtIndex(0, storage(ep, ev, self._mass_diag, self.stiffness_diag(c_k)))
+        c_k_yaw = self._yaw_scale(self._yaw_stiffness_scale_port, context)
+        output.SetAtIndex(0, storage(ep, ev, self._mass_diag, self.stiffness_diag(c_k, c_k_yaw)))

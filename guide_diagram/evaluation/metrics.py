@@ -167,6 +167,8 @@ def summarize(
         "seed": scenario.seed,
         "stiffness_policy": scenario.stiffness_policy,
         "damping_policy": scenario.damping_policy,
+        "yaw_stiffness_policy": scenario.yaw_stiffness_policy,
+        "yaw_damping_policy": scenario.yaw_damping_policy,
         "tank_enabled": scenario.tank.enabled,
         "admittance": {
             **built.admittance_params.summary(),

@@ -38,6 +38,7 @@ from guide_diagram.control.path import Path
 from guide_diagram.control.path_reference import PathReference
 from guide_diagram.control.policies import SlopeScheduler
 from guide_diagram.control.tank import EnergyTank
+from guide_diagram.control.yaw_policies import add_yaw_scheduler
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
 from guide_diagram.estimation.slope_estimator import SlopeEstimator, SlopeParams
@@ -349,6 +350,9 @@ def build_guide_diagram(
     builder.Connect(admittance.GetOutputPort("pose_error"), tank.GetInputPort("pose_error"))
     builder.Connect(admittance.GetOutputPort("velocity_error"),
                     tank.GetInputPort("velocity_error"))
+    extra_logs.update(add_yaw_scheduler(  # angular variable admittance (c_k_yaw, c_d_yaw)
+        builder, path, scenario.yaw_stiffness_policy, scenario.yaw_damping_policy,
+        scenario.policy, scenario.yaw_policy, slope, reference, tank, admittance))
 
     log_ports = {
         "p_B": robot_pose,

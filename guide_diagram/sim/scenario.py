@@ -21,6 +21,7 @@ from guide_diagram.control.admittance import AdmittanceParams
 from guide_diagram.control.path_config import PathConfig
 from guide_diagram.control.policies import POLICIES, PolicyParams
 from guide_diagram.control.tank import TankParams
+from guide_diagram.control.yaw_policies import YAW_POLICIES, YawPolicyParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
@@ -48,6 +49,10 @@ class Scenario:
     ``slope_source``: ``camera`` (RANSAC on the simulated depth camera, Sec. V) or
     ``profile`` (phi as a piecewise-linear function of the reference arc length, given by
     ``slope_profile``; a stand-in for quick studies of the policies).
+    ``yaw_stiffness_policy``, ``yaw_damping_policy``: angular variable admittance
+    (:mod:`guide_diagram.control.yaw_policies`): ``N`` (the paper's fixed k_psi, d_psi),
+    ``U``/``D`` (eq. 2-3 on phi) or ``C`` (the curvature of the path ahead, gains in
+    ``yaw_policy``).
     """
 
     name: str = "custom"
@@ -60,6 +65,9 @@ class Scenario:
     stiffness_policy: str = "N"
     damping_policy: str = "N"
     policy: PolicyParams = field(default_factory=PolicyParams)
+    yaw_stiffness_policy: str = "N"
+    yaw_damping_policy: str = "N"
+    yaw_policy: YawPolicyParams = field(default_factory=YawPolicyParams)
     admittance: AdmittanceParams = field(default_factory=AdmittanceParams)
     tank: TankParams = field(default_factory=TankParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
@@ -85,6 +93,9 @@ class Scenario:
         for name in ("stiffness_policy", "damping_policy"):
             require(getattr(self, name) in POLICIES,
                     f"{name} must be one of {POLICIES} (got {getattr(self, name)!r})")
+        for name in ("yaw_stiffness_policy", "yaw_damping_policy"):
+            require(getattr(self, name) in YAW_POLICIES,
+                    f"{name} must be one of {YAW_POLICIES} (got {getattr(self, name)!r})")
         positive(self.duration, "duration")
         require(self.duration <= MAX_DURATION,
                 f"duration must be <= {MAX_DURATION:g} s (got {self.duration})")
@@ -94,7 +105,7 @@ class Scenario:
                 f"(got {self.control_period})")
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
-        for name in ("path", "policy", "admittance", "tank", "observer", "plant", "terrain",
+        for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant", "terrain",
                      "camera", "slope", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):

@@ -22,7 +22,7 @@ DT = 0.01
 KP = np.array([5.0, 5.0, 5.0])
 
 
-def _synthetic_logs(n=60, jump_at=30, c_after=1.5, w_B=(-20.0, 5.0, 1.0)):
+def _synthetic_logs(n=60, jump_at=30, c_after=1.5, w_B=(-20.0, 5.0, 1.0), yaw_after=None):
     """Logs of eq. 1 integrated by the admittance's own step with held inputs.
 
     The reference moves consistently (p_R = dp_R t along x), the wrench is constant in F_B,
@@ -42,20 +42,25 @@ def _synthetic_logs(n=60, jump_at=30, c_after=1.5, w_B=(-20.0, 5.0, 1.0)):
         rows["p_R"].append(p_R)
         rows["dp_R"].append(dp_R)
         rows["c_k"].append(c_k)
+        c_yaw = 1.0 if k < jump_at or yaw_after is None else yaw_after
+        rows.setdefault("c_k_yaw", []).append(c_yaw)
         w_W = rotate_planar(w, p_C[2])
         rows["w_W"].append(w_W)
-        K = np.array([c_k * 40.0, c_k * 40.0, 4.8])
+        K = np.array([c_k * 40.0, c_k * 40.0, c_yaw * 4.8])
         D = np.array([91.3, 91.3, 11.0])
         p_C, dp_C = admittance_step(p_C, dp_C, p_R, dp_R, np.zeros(3), w_W, M_DIAG, K, D, DT)
     logs = {k: np.array(v) for k, v in rows.items()}
     logs["t"] = np.arange(n) * DT
+    if yaw_after is None:
+        del logs["c_k_yaw"]
     logs["p_B"] = logs["p_C"].copy()
     logs["v_B"] = logs["dp_C"].copy()
     logs["u"] = logs["dp_C"].copy()
     logs["w_hat"] = np.tile(w, (n, 1))
     logs["c_d"] = np.ones(n)
     logs["tank"] = np.zeros(n)
-    K_rows = np.column_stack([logs["c_k"] * 40, logs["c_k"] * 40, np.full(n, 4.8)])
+    K_rows = np.column_stack([logs["c_k"] * 40, logs["c_k"] * 40,
+                              logs.get("c_k_yaw", np.ones(n)) * 4.8])
     logs["storage"] = np.array([
         storage(logs["p_C"][k] - logs["p_R"][k], logs["dp_C"][k] - logs["dp_R"][k], M_DIAG,
                 K_rows[k]) for k in range(n)
@@ -136,6 +141,25 @@ def test_injection_makes_a_tankless_run_not_passive():
     calm, _ = pa.analyze_logs(_synthetic_logs(c_after=1.0), {"admittance": ADM,
                                                              "tank_enabled": False})
     assert calm["passive"] and calm["injected_energy_J"] == 0.0
+
+
+def test_yaw_stiffness_change_is_in_the_ledger():
+    """Angular variable admittance: a yaw stiffness jump injects 1/2 dc k_psi e_psi^2, which
+    the ledger counts (a tankless run is then not passive) and reports on its own."""
+    logs = _synthetic_logs(n=400, jump_at=300, c_after=1.0, yaw_after=3.0,
+                           w_B=(0.0, 0.0, 3.0))  # the yaw error near its rest 3 / k_psi
+    result, L = pa.analyze_logs(logs, {"admittance": ADM, "tank_enabled": False})
+    e_psi = logs["p_C"][300, 2] - logs["p_R"][300, 2]
+    expected = 0.5 * 2.0 * 4.8 * e_psi**2
+    assert L["injection"][299] == pytest.approx(expected, rel=1e-12)
+    assert L["injection_yaw"][299] == pytest.approx(expected, rel=1e-12)
+    assert result["injected_energy_yaw_J"] == pytest.approx(expected, rel=1e-12)
+    assert result["c_k_yaw_range"] == [1.0, 3.0]
+    np.testing.assert_allclose(L["V"], logs["storage"], atol=1e-12)
+    assert not result["passive"]
+    # The tank's bookkeeping pays the yaw change with the pose error of tick k.
+    assert L["tank_injection_yaw"][299] == pytest.approx(
+        0.5 * 2.0 * 4.8 * (logs["p_C"][299, 2] - logs["p_R"][299, 2]) ** 2, rel=1e-12)
 
 
 def test_load_run_errors_name_the_file(tmp_path):

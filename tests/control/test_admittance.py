@@ -28,6 +28,8 @@ INPUTS = {
     "wrench": 3,
     "robot_pose": 3,
     "stiffness_scale": 1,
+    "yaw_stiffness_scale": 1,
+    "yaw_damping_scale": 1,
     "damping_scale": 1,
 }
 OUTPUTS = {
@@ -124,7 +126,8 @@ def test_ports_state_and_feedthrough(admittance_params):
     allowed = {
         "pose_error": {"reference_pose"},
         "velocity_error": {"reference_velocity"},
-        "storage": {"reference_pose", "reference_velocity", "stiffness_scale"},
+        "storage": {"reference_pose", "reference_velocity", "stiffness_scale",
+                    "yaw_stiffness_scale"},
     }
     for out, ins in allowed.items():
         for inp in INPUTS:

@@ -31,8 +31,8 @@ def hand_step(e, c_prev, c_req, ep, ev, d_lin, k_n, dt, e_min, e_max):
 def test_ports_state_and_no_feedthrough(admittance_params):
     system = EnergyTank(TankParams(), admittance_params)
     inputs = {"pose_error": 3, "velocity_error": 3, "requested_stiffness_scale": 1,
-              "damping_scale": 1}
-    outputs = {"stiffness_scale": 1, "energy": 1}
+              "damping_scale": 1, "requested_yaw_stiffness_scale": 1}
+    outputs = {"stiffness_scale": 1, "energy": 1, "yaw_stiffness_scale": 1}
     assert system.num_input_ports() == len(inputs)
     assert system.num_output_ports() == len(outputs)
     for name, size in inputs.items():
@@ -43,7 +43,7 @@ def test_ports_state_and_no_feedthrough(admittance_params):
     assert context.num_continuous_states() == 0
     assert context.num_abstract_states() == 0
     assert sum(context.get_discrete_state(i).size()
-               for i in range(context.num_discrete_state_groups())) == 2
+               for i in range(context.num_discrete_state_groups())) == 3
     # Both outputs are state: no input feeds through (breaks the admittance <-> tank loop).
     for i in range(system.num_input_ports()):
         for j in range(system.num_output_ports()):
@@ -201,7 +201,7 @@ def test_system_update_equals_tank_step(admittance_params, e0, c0, c_req, ep, ev
     energy_port = system.GetOutputPort("energy")
     scale_port = system.GetOutputPort("stiffness_scale")
     # Which group is which: tag each with a distinct value and read the state outputs.
-    assert context.num_discrete_state_groups() == 2
+    assert context.num_discrete_state_groups() == 3  # e, c and the yaw scale c_yaw
     for i in range(2):
         context.SetDiscreteState(i, [10.0 + i])
     e_group = int(energy_port.Eval(context)[0] - 10.0)

@@ -251,3 +251,27 @@ def test_walking_run_with_user_camera_and_observer_is_deterministic():
     for key in a:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert np.ptp(a["w_raw"][:, 0]) > 0.0 and np.ptp(a["p_B"][:, 0]) > 0.01  # it moved
+
+
+def test_yaw_curvature_policy_logs_its_factors_and_default_adds_nothing():
+    """Angular variable admittance: with a yaw policy the YawScheduler is wired and its
+    factors logged (c_k_yaw through the tank, c_d_yaw directly); with N it is absent."""
+    import math
+
+    from guide_diagram.control.path_config import Arc, Line, PathConfig
+    from guide_diagram.sim.diagram import build_guide_diagram
+    from guide_diagram.sim.run import simulate
+    from guide_diagram.sim.scenario import Scenario
+    from guide_diagram.world.slope_profile import SlopePoint
+
+    path = PathConfig(speed=0.5, segments=[Line([0.0, -1.0], [0.5, -1.0]),
+                                           Arc([0.5, 0.0], 1.0, -math.pi / 2, 0.0)])
+    base = dict(locomotion="ideal", duration=2.0, path=path, start_pose=[0.0, -1.0, 0.0],
+                slope_source="profile", slope_profile=[SlopePoint(s=0.0, phi=0.0)])
+    built = build_guide_diagram(Scenario(**base))
+    assert not built.diagram.HasSubsystemNamed("yaw_scheduler")
+    logs = simulate(Scenario(**base, yaw_stiffness_policy="C", yaw_damping_policy="C"))
+    assert logs["c_k_yaw"][0] == 1.0
+    assert logs["c_k_yaw"].max() > 1.2  # the arc is within the look-ahead from the start
+    assert logs["c_d_yaw"].max() > 1.2
+    assert np.all(logs["c_k_yaw"] < 2.0)
