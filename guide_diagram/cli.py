@@ -60,6 +60,23 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
     return 1 if result.failed else 0
 
 
+def _number_list(text: str, kind: type) -> list:
+    try:
+        return [kind(v) for v in text.split(",") if v.strip()]
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"a comma-separated list of {kind.__name__}s") from e
+
+
+def _cmd_study_power(args: argparse.Namespace) -> int:
+    from guide_diagram.study.power import power_markdown, write_power
+
+    rows = write_power(args.out, args.participants, args.effect_w, reps=args.reps,
+                       alpha=args.alpha, seed=args.seed)
+    print(power_markdown(rows, args.alpha), end="")
+    print(f"wrote {args.out}/power.json, power.md, power.png")
+    return 0
+
+
 def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
     from guide_diagram.analysis.estimator import analyze_estimator
 
@@ -141,6 +158,16 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per trial (default: until the path is done)")
     srun.add_argument("--out", required=True, help="DIR for trials.csv and study.json")
     srun.set_defaults(func=_cmd_study_run)
+    spower = study_sub.add_parser("power", help="Monte Carlo power of the Friedman test (k=3)")
+    spower.add_argument("--participants", type=lambda t: _number_list(t, int),
+                        default=[5, 10, 15, 20, 30, 40], help="e.g. 5,10,15,20,30,40")
+    spower.add_argument("--effect-w", type=lambda t: _number_list(t, float),
+                        default=[0.1, 0.3, 0.5], help="population Kendall's W, e.g. 0.1,0.3,0.5")
+    spower.add_argument("--reps", type=int, default=4000, help="Monte Carlo samples per cell")
+    spower.add_argument("--alpha", type=float, default=0.05)
+    spower.add_argument("--seed", type=int, default=0)
+    spower.add_argument("--out", required=True, help="DIR for power.json, power.md, power.png")
+    spower.set_defaults(func=_cmd_study_power)
 
     analysis = sub.add_parser("analyze", help="estimator frequency response, passivity of a run")
     analysis_sub = analysis.add_subparsers(dest="analyze_command", required=True)
