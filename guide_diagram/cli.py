@@ -37,23 +37,42 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
-    from guide_diagram.study.report import write_analysis
+    from guide_diagram.study.factorial import analyze_study
 
-    result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
+    result = analyze_study(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
         row = ", ".join(f"{f}: p={v['p']:.4f}" for f, v in factors.items())
         print(f"{metric}: {row}")
-    print(f"wrote {args.out}/friedman.json, tables.md, boxplots.png")
+    print(f"wrote {args.out}/friedman.json, interactions.json, tables.md (and, for Table I's "
+          "L9, descriptive.json, boxplots.png)")
+    return 0
+
+
+def _design_text(args: argparse.Namespace):
+    from guide_diagram.study.factors import describe_design, factor_design, parse_factors
+
+    if not args.factors:
+        return None, None
+    factors = parse_factors(args.factors)
+    return factors, describe_design(factor_design(args.design, factors))
+
+
+def _cmd_study_design(args: argparse.Namespace) -> int:
+    _, text = _design_text(args)
+    print(text)
     return 0
 
 
 def _cmd_study_run(args: argparse.Namespace) -> int:
     from guide_diagram.study.run import run_study
 
+    factors, text = _design_text(args)
+    if text:
+        print(text, flush=True)
     result = run_study(
         args.out, design=args.design, participants=args.participants, seed=args.seed,
         workers=args.workers, dask_address=args.dask, locomotion=args.locomotion,
-        duration=args.duration,
+        duration=args.duration, factors=factors,
     )
     print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
           f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
@@ -146,7 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
                          help="leave out subjects with a missing test or value (failed trials)")
     analyze.set_defaults(func=_cmd_study_analyze)
     srun = study_sub.add_parser("run", help="simulate every (participant, test) trial")
-    srun.add_argument("--design", choices=("l9", "full"), default="l9")
+    srun.add_argument("--design", choices=("l9", "full", "frac", "taguchi"), default="l9",
+                      help="Table I's L9 or 27-run full design; with --factors also frac "
+                      "(2-level half fraction) and taguchi (smallest fitting array)")
+    srun.add_argument("--factors", default=None, metavar="SPEC",
+                      help="factors and levels, e.g. 'path=A2,mixed stiffness=N,U "
+                      "k_nominal=20,80' (also damping, yaw_stiffness, yaw_damping, alpha1, "
+                      "alpha_c)")
     srun.add_argument("--participants", type=int, default=15)
     srun.add_argument("--seed", type=int, default=0)
     srun.add_argument("--workers", type=int, default=None,
@@ -158,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per trial (default: until the path is done)")
     srun.add_argument("--out", required=True, help="DIR for trials.csv and study.json")
     srun.set_defaults(func=_cmd_study_run)
+    sdesign = study_sub.add_parser("design", help="print a factor design and its aliases")
+    sdesign.add_argument("--design", choices=("l9", "full", "frac", "taguchi"), default="full")
+    sdesign.add_argument("--factors", required=True, metavar="SPEC")
+    sdesign.set_defaults(func=_cmd_study_design)
     spower = study_sub.add_parser("power", help="Monte Carlo power of the Friedman test (k=3)")
     spower.add_argument("--participants", type=lambda t: _number_list(t, int),
                         default=[5, 10, 15, 20, 30, 40], help="e.g. 5,10,15,20,30,40")

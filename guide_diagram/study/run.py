@@ -13,6 +13,12 @@ failed ones included (delete their rows to retry them). ``DIR/study.json`` keeps
 settings that change results (design, seed, locomotion, duration); a rerun with other
 settings is refused.
 
+With ``factors`` (``--factors 'path=A2,mixed stiffness=N,U k_nominal=20,80'``) the trials
+are the runs of a design over those factors (:mod:`guide_diagram.study.factors`:
+``full``, ``frac``, ``taguchi`` or ``l9``; its alias structure is
+:func:`~guide_diagram.study.factors.describe_design`) and each run's levels go to the
+factor columns of ``trials.csv``.
+
 The 27 scenarios of the full design are those of :mod:`guide_diagram.study.scenarios`
 with the policy letters of the level combination
 (:func:`~guide_diagram.study.scenarios.design_scenario`); for the nine combinations of
@@ -35,10 +41,13 @@ import numpy as np
 
 from guide_diagram.study.design import DESIGNS, FACTORS, design_tests, level_labels
 from guide_diagram.study.executor import _run_dask, _run_local
+from guide_diagram.study.factors import DESIGN_KINDS, factor_design
 from guide_diagram.study.stats import friedman_table, level_means
 from guide_diagram.study.trials import (
+    FACTOR_TRIAL_COLUMNS,
     LOCOMOTIONS,
     SETTINGS_FILE,
+    TRIAL_COLUMNS,
     TRIALS_FILE,
     TrialSpec,
     TrialWriter,
@@ -65,9 +74,13 @@ class StudyRunResult:
 def _validate(
     design: str, participants: int, seed: int, workers: int | None,
     dask_address: str | None, locomotion: str, duration: float | None,
+    factors: dict | None = None,
 ) -> None:
-    if design not in DESIGNS:
-        raise ValueError(f"design must be one of {DESIGNS} (got {design!r})")
+    if factors is None and design not in DESIGNS:
+        raise ValueError(f"design must be one of {DESIGNS} (got {design!r}); the others "
+                         f"({', '.join(DESIGN_KINDS)}) need factors")
+    if factors is not None and design not in DESIGN_KINDS:
+        raise ValueError(f"design must be one of {DESIGN_KINDS} (got {design!r})")
     if isinstance(participants, bool) or not isinstance(participants, int) or participants < 1:
         raise ValueError(f"participants must be an integer >= 1 (got {participants!r})")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -100,6 +113,7 @@ def run_study(
     progress: bool = True,
     trial_fn: Callable[[TrialSpec], dict] = run_trial,
     on_row: Callable[[dict], None] | None = None,
+    factors: dict[str, tuple[str, ...]] | None = None,
 ) -> StudyRunResult:
     """Simulate every (participant, test) trial not yet in ``out_dir/trials.csv``.
 
@@ -117,30 +131,36 @@ def run_study(
         trial_fn: the function a worker runs on a :class:`TrialSpec` (a module-level
             function, so it pickles); :func:`run_trial` unless testing.
         on_row: called in this process with each row right after it is written.
+        factors: {factor: levels} (:func:`guide_diagram.study.factors.parse_factors`):
+            the trials are the runs of ``design`` over them (default: Table I's factors).
 
     Raises:
         ValueError: for bad arguments (naming the argument and the rule), a directory
             holding a study made with other settings, or an unreachable dask scheduler.
     """
-    _validate(design, participants, seed, workers, dask_address, locomotion, duration)
+    _validate(design, participants, seed, workers, dask_address, locomotion, duration, factors)
     duration = None if duration is None else float(duration)
+    runs = None if factors is None else factor_design(design, factors).runs()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     settings = {"design": design, "seed": seed, "locomotion": locomotion,
                 "duration": duration, "participants": participants}
+    if factors is not None:
+        settings["factors"] = {k: list(v) for k, v in factors.items()}
     check_settings(out, settings)
     trials_path = out / TRIALS_FILE
     done = set()
     if trials_path.exists():
         done = {(r["subject"], int(r["test"])) for r in read_trials(trials_path)}
-    specs = trial_specs(design, participants, seed, locomotion, duration)
+    specs = trial_specs(design, participants, seed, locomotion, duration, runs)
     todo = [s for s in specs if (s.subject, s.test) not in done]
 
     from tqdm import tqdm
 
     counts = {"failed": 0, "fell": 0}
     wall_time_start = time.perf_counter()
-    with TrialWriter(trials_path) as writer, tqdm(
+    columns = TRIAL_COLUMNS if runs is None else FACTOR_TRIAL_COLUMNS
+    with TrialWriter(trials_path, columns) as writer, tqdm(
         total=len(todo), unit="trial", desc="study", disable=not progress or not todo,
         dynamic_ncols=True,
     ) as bar:

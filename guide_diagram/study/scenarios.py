@@ -8,6 +8,13 @@ Paths (the playground slope rises along +x from x = 3 m to 28 m, plateau to 33 m
   1.75 m on the slope (across it), 8 m back down at y = +1.75 m.
 - A2 uphill: from the flat (x = 0) straight up the slope.
 
+- ``mixed`` (not in the paper; its Discussion asks for "a consistent path, ideally
+  combining uphill and downhill segments"): from x = 16 m on the uphill ramp (8.5 deg)
+  straight up, over the plateau and down the far ramp to x = 45 m, symmetric about the
+  embankment's middle (x = 30.5 m): the same length of uphill and downhill in one 29 m
+  trial (about 60 s). It starts on the incline; run
+  with ``locomotion: ideal`` it has been measured, with the walking robot it has not.
+
 Each ends with a 2 m final line on which the reference decelerates to rest (Sec. IV-C).
 Levels of B (stiffness) and C (damping): 0 = policy D (eq. 3), 1 = N (constant),
 2 = U (eq. 2). The user stops about 20 s into each trial for 3 s (Sec. VI-C).
@@ -26,6 +33,8 @@ import math
 
 from guide_diagram.control.admittance import AdmittanceParams
 from guide_diagram.control.path_config import Arc, Line, PathConfig
+from guide_diagram.control.policies import PolicyParams
+from guide_diagram.control.yaw_policies import YawPolicyParams
 from guide_diagram.sim.scenario import Scenario
 from guide_diagram.study.design import PATH_NAMES, POLICY_LETTERS, StudyTest, l9_design
 from guide_diagram.world.human import HumanEvent, HumanParams
@@ -65,6 +74,40 @@ def study_path(level: int) -> tuple[PathConfig, list[float]]:
     else:
         raise ValueError(f"path level must be 0, 1 or 2 (got {level})")
     return PathConfig(speed=0.5, segments=segments), start
+
+
+#: Path level names of the factor designs -> Table I's level (or "mixed").
+PATH_LEVELS = {"A0": 0, "A1": 1, "A2": 2, "mixed": "mixed"}
+
+
+def named_path(name: str) -> tuple[PathConfig, list[float]]:
+    """(path, start pose) of a path level name: ``A0``, ``A1``, ``A2`` or ``mixed``."""
+    if name == "mixed":
+        segments = [Line([16.0, 0.0], [43.0, 0.0]), Line([43.0, 0.0], [45.0, 0.0])]
+        return PathConfig(speed=0.5, segments=segments), [16.0, 0.0, 0.0]
+    if name not in PATH_LEVELS:
+        raise ValueError(f"path must be one of {list(PATH_LEVELS)} (got {name!r})")
+    return study_path(PATH_LEVELS[name])
+
+
+def factor_scenario(levels: dict[str, str], locomotion: str = "trot") -> Scenario:
+    """The scenario of one run of a factor design (:mod:`guide_diagram.study.factors`).
+
+    ``levels`` holds every factor's canonical level (path, stiffness, damping,
+    yaw_stiffness, yaw_damping, k_nominal, alpha1, alpha_c); the rest is Table I's trial
+    (playground, camera slope, the user's stop, K_P).
+    """
+    path, start = named_path(levels["path"])
+    base = study_scenario(1, locomotion)
+    label = ",".join(f"{k}={v}" for k, v in sorted(levels.items()))
+    return dataclasses.replace(
+        base, name=f"study-{label}", path=path, start_pose=start,
+        stiffness_policy=levels["stiffness"], damping_policy=levels["damping"],
+        yaw_stiffness_policy=levels["yaw_stiffness"], yaw_damping_policy=levels["yaw_damping"],
+        admittance=AdmittanceParams(k_nominal=float(levels["k_nominal"]), kp=list(TRIAL_KP)),
+        policy=PolicyParams(alpha1=float(levels["alpha1"])),
+        yaw_policy=YawPolicyParams(alpha_c=float(levels["alpha_c"])),
+    )
 
 
 def study_scenario(test: int, locomotion: str = "trot") -> Scenario:

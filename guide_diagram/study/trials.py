@@ -34,8 +34,13 @@ extras of the run's summary. Choices made here:
   does not depend on what else the machine runs); ``worker_max_rss_mb`` the worker's
   peak resident memory so far.
 * ``DIR/study.json`` keeps the settings that change results (design, seed, locomotion,
-  duration); a rerun into the same directory with other settings is refused
+  duration, factors); a rerun into the same directory with other settings is refused
   (:func:`check_settings`).
+* A study of a factor design (``--factors``, :mod:`guide_diagram.study.factors`) numbers
+  its runs 1.. as ``test``, writes each run's levels in the columns named after the
+  factors (``path`` = ``A0``..``A2`` or ``mixed``, ``stiffness`` and ``damping`` = the
+  policy letters, and the extra columns :data:`FACTOR_COLUMNS`), the factors it does not
+  vary at their defaults.
 
 This module imports neither Drake nor the simulator at import time (workers that only
 unpickle a trial function start quickly); :func:`trial_scenario` and :func:`run_trial`
@@ -63,7 +68,7 @@ LOCOMOTIONS: tuple[str, ...] = ("trot", "ideal")
 TRIALS_FILE = "trials.csv"
 SETTINGS_FILE = "study.json"
 #: Settings that change the results: a rerun into the same directory must repeat them.
-RESULT_SETTINGS: tuple[str, ...] = ("design", "seed", "locomotion", "duration")
+RESULT_SETTINGS: tuple[str, ...] = ("design", "seed", "locomotion", "duration", "factors")
 
 LEVEL_COLUMNS: tuple[str, ...] = (
     "label", "path", "stiffness", "damping", "path_name", "stiffness_policy", "damping_policy",
@@ -75,6 +80,11 @@ OBJECTIVE_COLUMNS: tuple[str, ...] = (
 )
 #: Column order of ``trials.csv``.
 TRIAL_COLUMNS: tuple[str, ...] = (*CSV_COLUMNS, *LEVEL_COLUMNS, *OBJECTIVE_COLUMNS)
+#: Extra columns of a factor design's ``trials.csv`` (after :data:`TRIAL_COLUMNS`).
+FACTOR_COLUMNS: tuple[str, ...] = ("yaw_stiffness", "yaw_damping", "k_nominal", "alpha1",
+                                   "alpha_c")
+FACTOR_TRIAL_COLUMNS: tuple[str, ...] = (*TRIAL_COLUMNS, *FACTOR_COLUMNS)
+_PATH_NAMES = {"A0": "downhill", "A1": "curve", "A2": "uphill", "mixed": "mixed"}
 #: Summary entries copied to the row as they are (numbers, None -> empty).
 _SUMMARY_KEYS: tuple[str, ...] = (
     "max_force", "tracking_error_mean", "tracking_error_max", "time_to_complete",
@@ -123,6 +133,8 @@ class TrialSpec:
     duration: float | None
     seed: int
     human: dict[str, float] = field(default_factory=dict)
+    #: A factor design's run: every factor's level (empty for Table I's designs).
+    factors: dict[str, str] = field(default_factory=dict)
 
     @property
     def study_test(self) -> StudyTest:
@@ -130,9 +142,20 @@ class TrialSpec:
 
 
 def trial_specs(
-    design: str, participants: int, seed: int, locomotion: str, duration: float | None
+    design: str, participants: int, seed: int, locomotion: str, duration: float | None,
+    factor_runs: list[dict[str, str]] | None = None,
 ) -> list[TrialSpec]:
-    """Every trial of the study, participant by participant (S01 tests 1.., S02 ...)."""
+    """Every trial of the study, participant by participant (S01 tests 1.., S02 ...).
+
+    With ``factor_runs`` (:meth:`guide_diagram.study.factors.FactorDesign.runs`) the tests
+    are those runs, numbered 1..; otherwise the tests of ``design`` (Table I's).
+    """
+    if factor_runs is not None:
+        return [TrialSpec(
+            subject=subject_id(p), participant=p, test=i, path=-1, stiffness=-1, damping=-1,
+            locomotion=locomotion, duration=duration, seed=trial_seed(seed, p, i),
+            human=participant_parameters(seed, p), factors=dict(run),
+        ) for p in range(1, participants + 1) for i, run in enumerate(factor_runs, start=1)]
     tests = design_tests(design)
     specs = []
     for p in range(1, participants + 1):
@@ -148,9 +171,12 @@ def trial_specs(
 
 def trial_scenario(spec: TrialSpec):
     """The scenario of a trial: its design scenario with the participant and the seeds."""
-    from guide_diagram.study.scenarios import design_scenario  # imports Drake
+    from guide_diagram.study.scenarios import design_scenario, factor_scenario  # Drake
 
-    scenario = design_scenario(spec.study_test, spec.locomotion)
+    if spec.factors:
+        scenario = factor_scenario(spec.factors, spec.locomotion)
+    else:
+        scenario = design_scenario(spec.study_test, spec.locomotion)
     return dataclasses.replace(
         scenario,
         seed=spec.seed,
@@ -164,6 +190,16 @@ def trial_scenario(spec: TrialSpec):
 
 
 def _level_cells(spec: TrialSpec) -> dict[str, object]:
+    if spec.factors:
+        f = spec.factors
+        return {
+            "subject": spec.subject, "test": spec.test,
+            "label": " ".join(f"{k}={v}" for k, v in f.items()),
+            "path": f["path"], "stiffness": f["stiffness"], "damping": f["damping"],
+            "path_name": _PATH_NAMES[f["path"]], "stiffness_policy": f["stiffness"],
+            "damping_policy": f["damping"], "trial_seed": spec.seed,
+            **{c: f[c] for c in FACTOR_COLUMNS},
+        }
     t = spec.study_test
     return {
         "subject": spec.subject, "test": spec.test, "label": t.label,
@@ -230,12 +266,14 @@ def _cell(value: object) -> str:
     return str(value)
 
 
-def format_row(row: dict[str, object]) -> list[str]:
-    """The CSV fields of a row in :data:`TRIAL_COLUMNS` order (missing cells empty)."""
-    unknown = set(row) - set(TRIAL_COLUMNS)
+def format_row(
+    row: dict[str, object], columns: tuple[str, ...] = TRIAL_COLUMNS
+) -> list[str]:
+    """The CSV fields of a row in ``columns`` order (missing cells empty)."""
+    unknown = set(row) - set(columns)
     if unknown:
         raise ValueError(f"row has unknown column(s) {sorted(unknown)}")
-    return [_cell(row.get(c)) for c in TRIAL_COLUMNS]
+    return [_cell(row.get(c)) for c in columns]
 
 
 # ------------------------------------------------------------------ trials.csv I/O
@@ -256,8 +294,8 @@ def read_trials(path: str | Path) -> list[dict[str, str]]:
     lines = text.splitlines()
     if not lines:
         return []
-    header = next(csv.reader([lines[0]]))
-    if tuple(header) != TRIAL_COLUMNS:
+    header = tuple(next(csv.reader([lines[0]])))
+    if header not in (TRIAL_COLUMNS, FACTOR_TRIAL_COLUMNS):
         raise ValueError(
             f"{path}: line 1: the columns are not those study run writes "
             f"({','.join(TRIAL_COLUMNS)}); use another --out"
@@ -266,25 +304,25 @@ def read_trials(path: str | Path) -> list[dict[str, str]]:
     for number, fields in enumerate(csv.reader(lines[1:]), start=2):
         if not fields:
             continue
-        if len(fields) != len(TRIAL_COLUMNS):
+        if len(fields) != len(header):
             raise ValueError(
-                f"{path}: line {number}: {len(fields)} fields, the header has "
-                f"{len(TRIAL_COLUMNS)}"
+                f"{path}: line {number}: {len(fields)} fields, the header has {len(header)}"
             )
-        rows.append(dict(zip(TRIAL_COLUMNS, fields, strict=True)))
+        rows.append(dict(zip(header, fields, strict=True)))
     return rows
 
 
 class TrialWriter:
     """Appends rows to ``trials.csv``, each flushed and fsync'ed before :meth:`write` returns."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, columns: tuple[str, ...] = TRIAL_COLUMNS) -> None:
         self.path = Path(path)
+        self.columns = columns
         new = not self.path.exists() or self.path.stat().st_size == 0
         self._file = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
         self._writer = csv.writer(self._file, lineterminator="\n")
         if new:
-            self._writer.writerow(TRIAL_COLUMNS)
+            self._writer.writerow(columns)
             self._sync()
 
     def _sync(self) -> None:
@@ -292,7 +330,7 @@ class TrialWriter:
         os.fsync(self._file.fileno())
 
     def write(self, row: dict[str, object]) -> None:
-        self._writer.writerow(format_row(row))
+        self._writer.writerow(format_row(row, self.columns))
         self._sync()
 
     def close(self) -> None:
@@ -314,10 +352,10 @@ def check_settings(out_dir: Path, settings: dict) -> None:
             old = json.loads(settings_path.read_text())
         except json.JSONDecodeError as e:
             raise ValueError(f"{settings_path}: not valid JSON ({e})") from e
-        differ = [k for k in RESULT_SETTINGS if old.get(k) != settings[k]]
+        differ = [k for k in RESULT_SETTINGS if old.get(k) != settings.get(k)]
         if differ and trials_path.exists() and read_trials(trials_path):
             was = ", ".join(f"{k}={old.get(k)!r}" for k in differ)
-            now = ", ".join(f"{k}={settings[k]!r}" for k in differ)
+            now = ", ".join(f"{k}={settings.get(k)!r}" for k in differ)
             raise ValueError(
                 f"out_dir: {out_dir} holds a study run with {was} ({settings_path}); this "
                 f"run asks for {now}. Use another --out, or the same settings to resume"

@@ -47,6 +47,17 @@ def faulty_trial(spec: study_trials.TrialSpec) -> dict:
     return fake_trial(spec)
 
 
+def factor_trial(spec: study_trials.TrialSpec) -> dict:
+    """A crossover interaction of path and yaw_stiffness, no main effects (fake numbers)."""
+    sign_path = 1.0 if spec.factors["path"] == "A1" else -1.0
+    sign_yaw = 1.0 if spec.factors["yaw_stiffness"] == "C" else -1.0
+    noise = np.random.default_rng(spec.seed).normal(0.0, 0.3)
+    value = 0.1 * spec.human["mass"] + 1.0 * sign_path * sign_yaw + noise
+    row = fake_trial(spec)
+    row["interaction"] = value
+    return row
+
+
 def _rows(path) -> list[dict[str, str]]:
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -136,6 +147,38 @@ def test_analyze_trials_matches_study_analyze_on_l9_and_reads_the_full_design(tm
         assert [ranks[f"{prefix}{j}"] for j in range(3)] == [1.0, 2.0, 3.0]
     with pytest.raises(ValueError, match="not in design l9"):
         study_run.analyze_trials(tmp_path / "full" / "trials.csv", design="l9")
+
+
+def test_factor_design_study_and_its_interaction(tmp_path):
+    from guide_diagram.study.factorial import analyze_study
+    from guide_diagram.study.factors import parse_factors
+
+    factors = parse_factors("path=A1,mixed yaw_stiffness=N,C")
+    kwargs = dict(design="full", participants=8, seed=3, workers=1, locomotion="ideal",
+                  progress=False, trial_fn=factor_trial)
+    result = study_run.run_study(tmp_path / "s", factors=factors, **kwargs)
+    assert result.n_trials == 32 and result.failed == 0
+    rows = _rows(tmp_path / "s" / "trials.csv")
+    assert list(rows[0])[-5:] == list(study_trials.FACTOR_COLUMNS)
+    assert {(r["path"], r["yaw_stiffness"], r["k_nominal"]) for r in rows} == {
+        ("A1", "N", "40"), ("A1", "C", "40"), ("mixed", "N", "40"), ("mixed", "C", "40")}
+    assert study_trials.read_trials(tmp_path / "s" / "trials.csv")[0]["yaw_stiffness"] == "N"
+    settings = json.loads((tmp_path / "s" / "study.json").read_text())
+    assert settings["factors"] == {"path": ["A1", "mixed"], "yaw_stiffness": ["N", "C"]}
+    with pytest.raises(ValueError, match="factors"):
+        study_run.run_study(tmp_path / "s", factors=parse_factors("path=A1,A2"), **kwargs)
+    analyze_study(tmp_path / "s" / "trials.csv", tmp_path / "a")
+    art = {(r["metric"], r["effect"]): r
+           for r in json.loads((tmp_path / "a" / "interactions.json").read_text())}
+    assert art[("interaction", "path:yaw_stiffness")]["p"] < 0.05
+    assert art[("interaction", "path")]["p"] > 0.05
+    assert art[("interaction", "yaw_stiffness")]["p"] > 0.05
+    assert "path:yaw_stiffness *" in (tmp_path / "a" / "tables.md").read_text()
+
+
+def test_designs_other_than_table_one_need_factors(tmp_path):
+    with pytest.raises(ValueError, match="need factors"):
+        study_run.run_study(tmp_path, design="frac", progress=False, trial_fn=fake_trial)
 
 
 # ------------------------------------------------------------------------ CLI errors

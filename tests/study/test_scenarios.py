@@ -181,3 +181,37 @@ def test_ideal_variant_keeps_everything_else():
         assert ideal.locomotion == "ideal"
         ideal.locomotion = "trot"
         assert ideal == trot
+
+
+def test_mixed_path_goes_uphill_then_downhill_in_one_trial():
+    from guide_diagram.study.scenarios import named_path
+
+    params = terrain.TerrainParams(layout="playground")
+    path_config, start = named_path("mixed")
+    assert start == [16.0, 0.0, 0.0]
+    x, y, heading = sample_path(Scenario(path=path_config))
+    slopes = np.asarray(terrain.slope_at(params, x, y, heading))
+    a_max = math.radians(params.max_angle_deg)
+    up = np.sum(np.isclose(slopes, a_max)) * 0.05
+    down = np.sum(np.isclose(slopes, -a_max)) * 0.05
+    assert up > 8.0 and down > 8.0 and abs(up - down) < 1.0  # balanced up and down
+    assert np.argmax(slopes) < np.argmin(slopes)  # uphill first
+    assert named_path("A1") == study_path(1)
+    with pytest.raises(ValueError, match="path must be"):
+        named_path("spiral")
+
+
+def test_factor_scenario_sets_every_factor():
+    from guide_diagram.study.factors import DEFAULTS
+    from guide_diagram.study.scenarios import factor_scenario
+
+    levels = {**DEFAULTS, "path": "A1", "stiffness": "U", "yaw_stiffness": "C",
+              "yaw_damping": "U", "k_nominal": "80", "alpha1": "0.5", "alpha_c": "2"}
+    sc = factor_scenario(levels, "ideal")
+    sc.validate()
+    assert sc.path == study_path(1)[0] and sc.locomotion == "ideal"
+    assert (sc.stiffness_policy, sc.damping_policy) == ("U", "N")
+    assert (sc.yaw_stiffness_policy, sc.yaw_damping_policy) == ("C", "U")
+    assert sc.admittance.k_nominal == 80.0 and sc.admittance.d_nominal is None  # derived
+    assert sc.policy.alpha1 == 0.5 and sc.yaw_policy.alpha_c == 2.0
+    assert sc.human.events == study_scenario(1).human.events

@@ -127,3 +127,26 @@ def test_an_impossible_parameter_fails_only_its_trial():
     row = study_trials.run_trial(bad)
     assert "human.mass" in row["error"] and row.get("interaction") is None
     assert row["worker_max_rss_mb"] > 0
+
+
+def test_factor_design_specs_rows_and_scenarios(tmp_path):
+    from guide_diagram.study.factors import factor_design, parse_factors
+
+    runs = factor_design("full", parse_factors("path=A1,mixed yaw_stiffness=N,C")).runs()
+    specs = study_trials.trial_specs("full", 2, seed=4, locomotion="ideal", duration=None,
+                                     factor_runs=runs)
+    assert [(s.subject, s.test) for s in specs] == [
+        (f"S0{p}", t) for p in (1, 2) for t in range(1, 5)]
+    assert specs[1].factors["yaw_stiffness"] == "C" and specs[1].factors["k_nominal"] == "40"
+    sc = study_trials.trial_scenario(specs[3])
+    assert sc.yaw_stiffness_policy == "C" and sc.path.segments[0].start == [16.0, 0.0]
+    assert sc.seed == specs[3].seed and sc.human.mass == specs[3].human["mass"]
+    row = study_trials.failed_row(specs[1], "x")
+    assert (row["path"], row["path_name"], row["yaw_stiffness"]) == ("A1", "curve", "C")
+    path = tmp_path / "trials.csv"
+    with study_trials.TrialWriter(path, study_trials.FACTOR_TRIAL_COLUMNS) as writer:
+        writer.write(row)
+    back = study_trials.read_trials(path)
+    assert back[0]["yaw_stiffness"] == "C" and back[0]["alpha_c"] == "1"
+    with pytest.raises(ValueError, match="unknown column"):
+        study_trials.format_row(row)  # the extra columns need the factor header
