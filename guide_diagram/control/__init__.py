@@ -3,7 +3,9 @@
 - ``path_config``, ``segments``, ``path``, ``path_reference``: the reference path and the
   path-following reference p_R (Sec. IV-C);
 - ``policies``: the slope scaling policies N, U, D (eq. 2–3) and the SlopeScheduler;
-- ``tank``: the energy tank that gates stiffness increases (eq. 5–6);
+- ``yaw_policies``: angular variable admittance (not in the paper): N, U, D and the
+  curvature policy C for the yaw stiffness and damping, and the YawScheduler;
+- ``tank``: the energy tank that gates stiffness increases (eq. 5–6), yaw included;
 - ``admittance``: the variable admittance (eq. 1), its storage (eq. 7) and the velocity
   command (eq. 4).
 

@@ -105,8 +105,8 @@ class Scenario:
                 f"(got {self.control_period})")
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
-        for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant", "terrain",
-                     "camera", "slope", "human"):
+        for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant",
+                     "terrain", "camera", "slope", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")

@@ -22,6 +22,13 @@ Modules, from the design to the analysis:
 - :mod:`~guide_diagram.study.run`: :func:`~guide_diagram.study.run.run_study` (``guide-dog
   study run``) and the analysis of its ``trials.csv`` of either design.
 
+Beyond the paper (its future work): :mod:`~guide_diagram.study.factors` (factors and
+levels from the command line, pyDOE3 designs and their alias structure),
+:mod:`~guide_diagram.study.interactions` (the aligned rank transform ANOVA of main effects
+and two-way interactions), :mod:`~guide_diagram.study.factorial` (``study analyze`` for any
+design: the design from the CSV's factor columns) and :mod:`~guide_diagram.study.power`
+(``study power``: Monte Carlo power of the Friedman test).
+
 The names of the first five modules are available here (``from guide_diagram import
 study; study.l9_design()``); they need neither Drake nor matplotlib at import time.
 ``scenarios``, ``trials``, ``executor`` and ``run`` are imported as modules
