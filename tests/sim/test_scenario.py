@@ -381,3 +381,17 @@ def test_unknown_scenario_name():
 def test_missing_yaml_file(tmp_path):
     with pytest.raises(ValueError, match="missing.yaml"):
         load_scenario(tmp_path / "missing.yaml")
+
+
+def test_yaw_policies_load_from_yaml_and_are_validated():
+    from guide_diagram.sim.scenario import load_scenario
+
+    sc = load_scenario("stop-force-ideal", overrides="yaw_stiffness_policy: C\n"
+                       "yaw_damping_policy: U\nyaw_policy: {alpha_c: 2.0, lookahead: 1.0}")
+    assert (sc.yaw_stiffness_policy, sc.yaw_damping_policy) == ("C", "U")
+    assert sc.yaw_policy.alpha_c == 2.0 and sc.yaw_policy.lookahead == 1.0
+    assert load_scenario("stop-force-ideal").yaw_stiffness_policy == "N"
+    with pytest.raises(ValueError, match="yaw_stiffness_policy must be one of"):
+        load_scenario("stop-force-ideal", overrides="yaw_stiffness_policy: Q")
+    with pytest.raises(ValueError, match="yaw_policy.lookahead"):
+        load_scenario("stop-force-ideal", overrides="yaw_policy: {lookahead: -1.0}")
