@@ -141,7 +141,9 @@ def friedman_by_factor(data: LongData, metric: str, keep: np.ndarray) -> dict:
 
 
 def _fmt(x: float) -> str:
-    return "NaN" if x is None or not math.isfinite(x) else f"{x:.4f}"
+    if x is None or not math.isfinite(x):
+        return "NaN"
+    return f"{x:.3e}" if abs(x) >= 1e5 else f"{x:.4f}"  # F of a noise-free effect: huge
 
 
 def interactions_markdown(rows: list[dict], data: LongData, aliases: list[dict]) -> str:
