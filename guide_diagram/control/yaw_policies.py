@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.control.path import Path
 from guide_diagram.control.policies import PolicyParams, scaling_factor
@@ -177,11 +178,17 @@ def add_yaw_scheduler(
 
     slope and the reference's ``arc_length`` feed it; its stiffness request goes through
     the EnergyTank (eq. 6), the tank's ``yaw_stiffness_scale`` and the damping factor to
-    the admittance. Returns the ports to log (``c_k_yaw``, ``c_d_yaw``); with both
-    policies ``N`` nothing is added and ``{}`` is returned (the yaw gains stay fixed, the
-    diagram and its logs are those of the paper's filter).
+    the admittance. Returns the ports to log (``c_k_yaw``, ``c_d_yaw``). With both
+    policies ``N`` a constant 1 feeds the yaw ports instead (every input port of the
+    diagram stays connected), nothing is logged and the numbers are those of the paper's
+    fixed yaw gains (the tank's yaw injection is exactly zero).
     """
     if stiffness_policy == "N" and damping_policy == "N":
+        one = builder.AddNamedSystem("yaw_scale_nominal", ConstantVectorSource([1.0]))
+        builder.Connect(one.get_output_port(), tank.GetInputPort("requested_yaw_stiffness_scale"))
+        builder.Connect(tank.GetOutputPort("yaw_stiffness_scale"),
+                        admittance.GetInputPort("yaw_stiffness_scale"))
+        builder.Connect(one.get_output_port(), admittance.GetInputPort("yaw_damping_scale"))
         return {}
     yaw = builder.AddNamedSystem("yaw_scheduler", YawScheduler(
         path, stiffness_policy, damping_policy, policy_params, yaw_params))

@@ -255,7 +255,7 @@ def test_walking_run_with_user_camera_and_observer_is_deterministic():
 
 def test_yaw_curvature_policy_logs_its_factors_and_default_adds_nothing():
     """Angular variable admittance: with a yaw policy the YawScheduler is wired and its
-    factors logged (c_k_yaw through the tank, c_d_yaw directly); with N it is absent."""
+    factors logged (c_k_yaw through the tank, c_d_yaw directly); with N a constant 1."""
     import math
 
     from guide_diagram.control.path_config import Arc, Line, PathConfig
@@ -270,6 +270,7 @@ def test_yaw_curvature_policy_logs_its_factors_and_default_adds_nothing():
                 slope_source="profile", slope_profile=[SlopePoint(s=0.0, phi=0.0)])
     built = build_guide_diagram(Scenario(**base))
     assert not built.diagram.HasSubsystemNamed("yaw_scheduler")
+    assert built.diagram.HasSubsystemNamed("yaw_scale_nominal")
     logs = simulate(Scenario(**base, yaw_stiffness_policy="C", yaw_damping_policy="C"))
     assert logs["c_k_yaw"][0] == 1.0
     assert logs["c_k_yaw"].max() > 1.2  # the arc is within the look-ahead from the start
