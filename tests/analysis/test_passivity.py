@@ -222,3 +222,43 @@ def test_tank_run_is_passive_and_tank_off_is_not(ideal_runs):
     # The two port integrals differ by the tracking of the ideal base only.
     assert abs(tank["port_difference_J"]) < 0.05 * tank["port_energy_abs_J"]
     assert (ideal_runs["tank-off-ideal"] / "passivity.png").stat().st_size > 10_000
+
+
+def _yaw_turn_scenario(tank_enabled: bool):
+    """Ideal base on a line then a 1 m arc, a scripted 3 N m torque from 0.5 s (yaw error
+    when the curvature policy stiffens k_psi), yaw stiffness policy C with alpha_c = 3."""
+    import math
+
+    from guide_diagram.control.path_config import Arc, Line, PathConfig
+    from guide_diagram.control.tank import TankParams
+    from guide_diagram.control.yaw_policies import YawPolicyParams
+    from guide_diagram.sim.scenario import Scenario
+    from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
+    from guide_diagram.world.slope_profile import SlopePoint
+
+    path = PathConfig(speed=0.5, segments=[Line([0.0, -1.0], [2.0, -1.0]),
+                                           Arc([2.0, 0.0], 1.0, -math.pi / 2, 0.0)])
+    return Scenario(
+        locomotion="ideal", duration=4.0, path=path, start_pose=[0.0, -1.0, 0.0],
+        slope_source="profile", slope_profile=[SlopePoint(s=0.0, phi=0.0)],
+        yaw_stiffness_policy="C", yaw_policy=YawPolicyParams(alpha_c=3.0, lookahead=1.5),
+        scripted_wrench=[ScriptedWrenchConfig(start=0.5, wrench_B=[0.0, 0.0, 3.0])],
+        tank=TankParams(enabled=tank_enabled),
+    )
+
+
+def test_closed_loop_yaw_stiffness_is_paid_by_the_tank():
+    """The curvature policy raises k_psi while a torque holds a yaw error: the tank pays
+    for it (its bookkeeping matches the ledger's injection to the timing error) and the
+    run is passive; without the tank the same injection is not covered."""
+    logs, summary = run(_yaw_turn_scenario(True))
+    result, L = pa.analyze_logs(logs, summary)
+    assert logs["c_k_yaw"].max() > 2.0
+    assert result["injected_energy_yaw_J"] > 1e-3
+    assert result["tank_paid_yaw_J"] == pytest.approx(float(L["injection_yaw"].sum()), abs=2e-3)
+    assert result["passive"]
+    logs_off, summary_off = run(_yaw_turn_scenario(False))
+    off, _ = pa.analyze_logs(logs_off, summary_off)
+    assert off["injected_energy_yaw_J"] == pytest.approx(result["injected_energy_yaw_J"],
+                                                         rel=0.2)
+    assert not off["passive"]  # measured: 0.074 J excess, 0.0003 J error bound
