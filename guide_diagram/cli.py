@@ -85,15 +85,31 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _cmd_study_analyze(args: argparse.Namespace) -> int:
     from guide_diagram.sim.run_folder import check_output_dir
-    from guide_diagram.study.report import write_analysis
+    from guide_diagram.study.factorial import analyze_study
 
     check_output_dir(args.out)
 
-    result = write_analysis(args.data, args.out, drop_incomplete=args.drop_incomplete)
+    result = analyze_study(args.data, args.out, drop_incomplete=args.drop_incomplete)
     for metric, factors in result.items():
         row = ", ".join(f"{f}: p={v['p']:.4f}" for f, v in factors.items())
         print(f"{metric}: {row}")
-    print(f"wrote {args.out}/friedman.json, tables.md, boxplots.png")
+    print(f"wrote {args.out}/friedman.json, interactions.json, tables.md (and, for Table I's "
+          "L9, descriptive.json, boxplots.png)")
+    return 0
+
+
+def _design_text(args: argparse.Namespace):
+    from guide_diagram.study.factors import describe_design, factor_design, parse_factors
+
+    if not args.factors:
+        return None, None
+    factors = parse_factors(args.factors)
+    return factors, describe_design(factor_design(args.design, factors))
+
+
+def _cmd_study_design(args: argparse.Namespace) -> int:
+    _, text = _design_text(args)
+    print(text)
     return 0
 
 
@@ -102,15 +118,36 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
     from guide_diagram.study.run import run_study
 
     check_output_dir(args.out)
-
+    factors, text = _design_text(args)
+    if text:
+        print(text, flush=True)
     result = run_study(
         args.out, design=args.design, participants=args.participants, seed=args.seed,
         workers=args.workers, dask_address=args.dask, locomotion=args.locomotion,
-        duration=args.duration,
+        duration=args.duration, factors=factors,
     )
     print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
           f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
     return EXIT_INTERNAL if result.failed else EXIT_OK
+
+
+def _number_list(text: str, kind: type) -> list:
+    try:
+        return [kind(v) for v in text.split(",") if v.strip()]
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"a comma-separated list of {kind.__name__}s") from e
+
+
+def _cmd_study_power(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.run_folder import check_output_dir
+    from guide_diagram.study.power import power_markdown, write_power
+
+    check_output_dir(args.out)
+    rows = write_power(args.out, args.participants, args.effect_w, reps=args.reps,
+                       alpha=args.alpha, seed=args.seed)
+    print(power_markdown(rows, args.alpha), end="")
+    print(f"wrote {args.out}/power.json, power.md, power.png")
+    return 0
 
 
 def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
@@ -137,7 +174,7 @@ def _cmd_analyze_passivity(args: argparse.Namespace) -> int:
     result = analyze_run(args.run_dir)
     for key in ("storage_function", "max_storage_excess_J", "max_storage_excess_from_start_J",
                 "integration_error_J", "reference_supply_J", "passive", "passive_strict",
-                "injected_energy_J",
+                "injected_energy_J", "injected_energy_yaw_J", "tank_paid_yaw_J",
                 "base_port_max_storage_excess_J", "base_port_passive", "tracking_term_abs_J"):
         print(f"{key}: {result[key]}")
     print(f"wrote {args.run_dir}/passivity.json and passivity.png")
@@ -201,7 +238,13 @@ def build_parser() -> argparse.ArgumentParser:
                          help="leave out subjects with a missing test or value (failed trials)")
     analyze.set_defaults(func=_cmd_study_analyze)
     srun = study_sub.add_parser("run", help="simulate every (participant, test) trial")
-    srun.add_argument("--design", choices=("l9", "full"), default="l9")
+    srun.add_argument("--design", choices=("l9", "full", "frac", "taguchi"), default="l9",
+                      help="Table I's L9 or 27-run full design; with --factors also frac "
+                      "(2-level half fraction) and taguchi (smallest fitting array)")
+    srun.add_argument("--factors", default=None, metavar="SPEC",
+                      help="factors and levels, e.g. 'path=A2,mixed stiffness=N,U "
+                      "k_nominal=20,80' (also damping, yaw_stiffness, yaw_damping, alpha1, "
+                      "alpha_c)")
     srun.add_argument("--participants", type=int, default=15)
     srun.add_argument("--seed", type=int, default=0)
     srun.add_argument("--workers", type=int, default=None,
@@ -213,6 +256,20 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per trial (default: until the path is done)")
     srun.add_argument("--out", required=True, help="DIR for trials.csv and study.json")
     srun.set_defaults(func=_cmd_study_run)
+    sdesign = study_sub.add_parser("design", help="print a factor design and its aliases")
+    sdesign.add_argument("--design", choices=("l9", "full", "frac", "taguchi"), default="full")
+    sdesign.add_argument("--factors", required=True, metavar="SPEC")
+    sdesign.set_defaults(func=_cmd_study_design)
+    spower = study_sub.add_parser("power", help="Monte Carlo power of the Friedman test (k=3)")
+    spower.add_argument("--participants", type=lambda t: _number_list(t, int),
+                        default=[5, 10, 15, 20, 30, 40], help="e.g. 5,10,15,20,30,40")
+    spower.add_argument("--effect-w", type=lambda t: _number_list(t, float),
+                        default=[0.1, 0.3, 0.5], help="population Kendall's W, e.g. 0.1,0.3,0.5")
+    spower.add_argument("--reps", type=int, default=4000, help="Monte Carlo samples per cell")
+    spower.add_argument("--alpha", type=float, default=0.05)
+    spower.add_argument("--seed", type=int, default=0)
+    spower.add_argument("--out", required=True, help="DIR for power.json, power.md, power.png")
+    spower.set_defaults(func=_cmd_study_power)
 
     analysis = sub.add_parser("analyze", help="estimator frequency response, passivity of a run")
     analysis_sub = analysis.add_subparsers(dest="analyze_command", required=True)

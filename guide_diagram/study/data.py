@@ -81,7 +81,9 @@ def _parse_metric(path: str, line: int, metric: str, text: str) -> float:
     return value
 
 
-def _read_rows(path: str) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
+def read_rows(
+    path: str, required: tuple[str, ...] = CSV_COLUMNS
+) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
     """Header column index and (line number, stripped fields) of the non-blank rows.
 
     A missing file, a folder, an unreadable file, bytes that are not UTF-8 text and
@@ -105,12 +107,14 @@ def _read_rows(path: str) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
                          f"offset {e.start}); a study CSV is a text file") from None
     reader = csv.reader(io.StringIO(text, newline=""))
     try:
-        return _parse_rows(path, reader)
+        return _parse_rows(path, reader, required)
     except csv.Error as e:
         raise ValueError(f"{path}: line {reader.line_num}: malformed CSV ({e})") from None
 
 
-def _parse_rows(path: str, reader) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
+def _parse_rows(
+    path: str, reader, required: tuple[str, ...] = CSV_COLUMNS
+) -> tuple[dict[str, int], list[tuple[int, list[str]]]]:
     header = next(reader, None)
     if header is None:
         raise ValueError(f"{path}: empty file, expected a header {','.join(CSV_COLUMNS)}")
@@ -118,10 +122,10 @@ def _parse_rows(path: str, reader) -> tuple[dict[str, int], list[tuple[int, list
     duplicated = sorted({n for n in names if names.count(n) > 1 and n})
     if duplicated:
         raise ValueError(f"{path}: line 1: duplicate column(s) {duplicated}")
-    missing = [c for c in CSV_COLUMNS if c not in names]
+    missing = [c for c in required if c not in names]
     if missing:
         raise ValueError(
-            f"{path}: line 1: missing column(s) {missing}; required {list(CSV_COLUMNS)}"
+            f"{path}: line 1: missing column(s) {missing}; required {list(required)}"
         )
     rows = []
     for fields in reader:
@@ -235,7 +239,7 @@ def load_study_csv(path: str | Path, drop_incomplete: bool = False) -> StudyData
             fewer than 2 (complete) subjects, or no metric with data.
     """
     path = str(path)
-    col, rows = _read_rows(path)
+    col, rows = read_rows(path)
     cells = _index_rows(path, col, rows)
     subjects = list(dict.fromkeys(s for s, _ in cells))
     dropped = _incomplete_subjects(path, subjects, cells, col, drop_incomplete)

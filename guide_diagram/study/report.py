@@ -24,6 +24,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from guide_diagram.log_format import write_text_atomic
 from guide_diagram.study.data import StudyData, load_study_csv
 from guide_diagram.study.design import FACTORS, N_LEVELS, PATH_NAMES, level_labels
 from guide_diagram.study.stats import SIGNIFICANCE, analyze_data, describe_data, level_means
@@ -53,7 +54,7 @@ def _json_safe(obj: object) -> object:
 
 def write_json(obj: object, path: Path) -> None:
     """Write ``obj`` as indented standard JSON (NaN -> null)."""
-    path.write_text(json.dumps(_json_safe(obj), indent=2, allow_nan=False) + "\n")
+    write_text_atomic(path, json.dumps(_json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
 def _fmt(x: float, digits: int = 4) -> str:

@@ -7,6 +7,7 @@ the ideal loop without a user: closed forms of the stop-force test.)
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, InputPortIndex
@@ -111,3 +112,28 @@ def test_checker_finds_an_unconnected_port():
     source = builder.AddNamedSystem("one", ConstantVectorSource([1.0]))
     builder.Connect(source.get_output_port(), adder.get_input_port(0))
     assert unconnected_inputs(builder.Build()) == ["adder.u1"]
+
+
+def test_yaw_curvature_policy_logs_its_factors_and_default_adds_nothing():
+    """Angular variable admittance: with a yaw policy the YawScheduler is wired and its
+    factors logged (c_k_yaw through the tank, c_d_yaw directly); with N a constant 1."""
+    import math
+
+    from guide_diagram.control.path_config import Arc, Line, PathConfig
+    from guide_diagram.sim.diagram import build_guide_diagram
+    from guide_diagram.sim.run import simulate
+    from guide_diagram.sim.scenario import Scenario
+    from guide_diagram.world.slope_profile import SlopePoint
+
+    path = PathConfig(speed=0.5, segments=[Line([0.0, -1.0], [0.5, -1.0]),
+                                           Arc([0.5, 0.0], 1.0, -math.pi / 2, 0.0)])
+    base = dict(locomotion="ideal", duration=2.0, path=path, start_pose=[0.0, -1.0, 0.0],
+                slope_source="profile", slope_profile=[SlopePoint(s=0.0, phi=0.0)])
+    built = build_guide_diagram(Scenario(**base))
+    assert not built.diagram.HasSubsystemNamed("yaw_scheduler")
+    assert built.diagram.HasSubsystemNamed("yaw_scale_nominal")
+    logs = simulate(Scenario(**base, yaw_stiffness_policy="C", yaw_damping_policy="C"))
+    assert logs["c_k_yaw"][0] == 1.0
+    assert logs["c_k_yaw"].max() > 1.2  # the arc is within the look-ahead from the start
+    assert logs["c_d_yaw"].max() > 1.2
+    assert np.all(logs["c_k_yaw"] < 2.0)
