@@ -52,6 +52,7 @@ from guide_diagram.robot.ideal_scene import add_kinematic_scene
 from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception, mass_and_inertia_zz
 from guide_diagram.robot.walking import add_walking_robot
 from guide_diagram.sim.scenario import Scenario
+from guide_diagram.sim.scene_overlay import add_scene_overlay
 from guide_diagram.sim.visualization import add_visualization
 from guide_diagram.world.human import HumanModel
 from guide_diagram.world.scripted_wrench import ScriptedWrench
@@ -269,7 +270,8 @@ def build_guide_diagram(
     """Wire the closed loop for ``scenario`` (validated first); see docs/design.md.
 
     ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram);
-    ``meshcat`` adds a MeshcatVisualizer (30 Hz) and draws the path.
+    ``meshcat`` adds a MeshcatVisualizer (30 Hz), draws the path and adds a
+    :class:`~guide_diagram.sim.scene_overlay.SceneOverlay` (user, forces, p_R, p_C, slope).
 
     .. pydrake_system::
 
@@ -368,6 +370,8 @@ def build_guide_diagram(
         "storage": admittance.GetOutputPort("storage"),
         **extra_logs,
     }
+    if meshcat is not None:
+        add_scene_overlay(builder, meshcat, scenario.terrain, log_ports)
     loggers = _add_loggers(builder, log_ports) if with_loggers else {}
     exported = {
         "robot_pose": robot_pose,

@@ -22,7 +22,7 @@ from guide_diagram.robot.walking import has_fallen, simulate_walk
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import write_outputs, write_text_atomic, write_walk_outputs
 from guide_diagram.sim.scenario import Scenario
-from guide_diagram.sim.visualization import local_meshcat
+from guide_diagram.sim.visualization import local_meshcat, recording_html
 from guide_diagram.world import terrain
 from guide_diagram.world.ground_truth import true_slope_log
 
@@ -118,7 +118,7 @@ def run(
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
-        write_text_atomic(FilePath(record), meshcat.StaticHtml())
+        write_text_atomic(FilePath(record), recording_html(meshcat, scenario))
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
         logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
