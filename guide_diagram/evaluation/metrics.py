@@ -47,6 +47,27 @@ def along_path_offset(logs: dict[str, np.ndarray], a: str, b: str) -> np.ndarray
     return d[:, 0] * np.cos(yaw_R) + d[:, 1] * np.sin(yaw_R)
 
 
+def lateral_deviation(
+    path: Path, xy: np.ndarray, window: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """(arc length, signed distance) of each point of ``xy`` (N x 2) from ``path`` [m].
+
+    The closest point is searched within ``window`` m of the previous sample's (the path
+    may pass near itself, e.g. out and back); the distance is positive to the left of the
+    path's direction.
+    """
+    xy = np.asarray(xy, dtype=float)
+    s = np.empty(len(xy))
+    d = np.empty(len(xy))
+    s_prev = path.project(xy[0]) if len(xy) else 0.0
+    for i, point in enumerate(xy):
+        s_prev = path.project(point, s_min=s_prev - window, s_max=s_prev + window)
+        x, y, yaw = path.pose_at(s_prev)[:3]
+        s[i] = s_prev
+        d[i] = -math.sin(yaw) * (point[0] - x) + math.cos(yaw) * (point[1] - y)
+    return s, d
+
+
 def generic_metrics(built: RunDescription, logs: dict[str, np.ndarray]) -> dict[str, float | bool]:
     """Tracking, interaction and completion metrics every guided run reports."""
     path = built.path

@@ -1,4 +1,6 @@
-"""Figures of a run: the paper's Fig. 3 (stopping test), Fig. 4 (slope and tank), a top view."""
+"""Figures of a run: the paper's Fig. 3 (stopping test), Fig. 4 (slope and tank), a top
+view with the terrain and the lateral deviation, and (with a user) the trial summary of
+:mod:`guide_diagram.evaluation.trial_figure`."""
 
 from __future__ import annotations
 
@@ -12,7 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from guide_diagram.evaluation.metrics import along_path_velocity  # noqa: E402
+from guide_diagram.evaluation.metrics import along_path_velocity, lateral_deviation  # noqa: E402
+from guide_diagram.evaluation.trial_figure import plot_trial  # noqa: E402
+from guide_diagram.world import terrain  # noqa: E402
 
 if TYPE_CHECKING:
     from guide_diagram.evaluation.metrics import RunDescription
@@ -84,21 +88,66 @@ def plot_walk(logs: dict[str, np.ndarray], out: FilePath) -> None:
     plt.close(fig)
 
 
+def shade_slopes(ax, terrain_params) -> None:
+    """Shade the playground's ramps (the constant incline darker) and plateau in the slope
+    strip of a top view."""
+    sections = terrain.slope_sections(terrain_params)
+    if not sections:
+        return
+    y0 = terrain_params.slope_center_y - terrain_params.slope_width / 2
+    styles = {"ramp_up": ("#f6c27a", "ramps"), "ramp_down": ("#f6c27a", None),
+              "ramp_up_constant": ("#ee9a3a", "8.5 deg incline"),
+              "ramp_down_constant": ("#ee9a3a", None), "plateau": ("#d9d9d9", "plateau")}
+    for key in ("ramp_up", "ramp_down", "plateau", "ramp_up_constant", "ramp_down_constant"):
+        x0, x1 = sections[key]
+        color, label = styles[key]
+        ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, terrain_params.slope_width,
+                                   color=color, alpha=0.6, linewidth=0, label=label,
+                                   zorder=0))
+
+
 def plot_top_view(built: RunDescription, logs: dict[str, np.ndarray], out: FilePath) -> None:
-    """Path, reference p_R, compliant pose p_C and base p_B seen from above."""
+    """Top view (terrain slopes shaded, path, p_B, p_C, the user) over the lateral deviation
+    of p_B and p_C from the path [cm] against the arc length."""
     path = built.path
     s = np.linspace(0.0, path.length, max(200, int(path.length * 20)))
     xy = np.array([path.pose_at(si)[:2] for si in s])
-    fig, ax = plt.subplots(figsize=(7, 5))
-    ax.plot(xy[:, 0], xy[:, 1], color="lightgray", linewidth=6, label="path")
-    ax.plot(logs["p_R"][:, 0], logs["p_R"][:, 1], label="$p_R$")
-    ax.plot(logs["p_C"][:, 0], logs["p_C"][:, 1], "--", label="$p_C$")
-    ax.plot(logs["p_B"][:, 0], logs["p_B"][:, 1], ":", label="$p_B$")
-    ax.set_aspect("equal", adjustable="datalim")
+    fig, (ax, dev) = plt.subplots(2, 1, figsize=(9, 7.5), height_ratios=(3, 2))
+    shade_slopes(ax, built.scenario.terrain)
+    ax.plot(xy[:, 0], xy[:, 1], color="0.55", linewidth=5, alpha=0.5, label="path")
+    if "p_H" in logs:
+        ax.plot(logs["p_H"][:, 0], logs["p_H"][:, 1], color="tab:green", linewidth=1.2,
+                label="user (hand $p_H$)")
+    ax.plot(logs["p_C"][:, 0], logs["p_C"][:, 1], "--", color="tab:orange", linewidth=1,
+            label="$p_C$")
+    ax.plot(logs["p_B"][:, 0], logs["p_B"][:, 1], color="tab:blue", linewidth=1.2,
+            label="robot $p_B$")
+    ax.plot(*logs["p_B"][0, :2], "o", color="tab:blue", markersize=5)
+    ax.plot(*logs["p_B"][-1, :2], "s", color="tab:blue", markersize=5)
+    span = np.ptp(np.vstack([xy, logs["p_B"][:, :2]]), axis=0)
+    if span[0] < 4 * max(span[1], 1.0) and span[1] < 4 * max(span[0], 1.0):
+        ax.set_aspect("equal", adjustable="datalim")
+    else:  # a long straight run: equal scale would flatten everything into a line
+        pad = max(1.5, 0.1 * span[1])
+        ax.set_ylim(min(xy[:, 1].min(), built.scenario.terrain.slope_center_y - 2.5) - pad,
+                    max(xy[:, 1].max(), built.scenario.terrain.slope_center_y + 2.5) + pad)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="best")
+    ax.set_title("top view (o start, \u25a1 end)")
+    ax.legend(loc="best", fontsize=8, ncol=2)
     ax.grid(True, alpha=0.3)
+    for key, style in (("p_B", dict(color="tab:blue", label="robot $p_B$")),
+                       ("p_C", dict(color="tab:orange", linestyle="--", linewidth=1,
+                                    label="$p_C$"))):
+        arc, d = lateral_deviation(path, logs[key][:, :2])
+        dev.plot(arc, 100.0 * d, **style)
+    dev.axhline(0.0, color="0.5", linewidth=0.8)
+    lo, hi = dev.get_ylim()
+    dev.set_ylim(min(lo, -1.0), max(hi, 1.0))  # at least +-1 cm: round-off reads as zero
+    dev.set_xlabel("arc length along the path [m]")
+    dev.set_ylabel("lateral deviation [cm]\n(+ left of the path)")
+    dev.legend(loc="best", fontsize=8)
+    dev.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
@@ -123,6 +172,8 @@ def plot_run(
         "top_view.png": lambda f: plot_top_view(built, logs, f),
         "slope_tank.png": lambda f: plot_slope_tank(logs, f),
     }
+    if built.scenario.human.enabled:
+        figures["trial.png"] = lambda f: plot_trial(built, logs, f)
     if built.scenario.scripted_wrench:
         t_force = min(e.start for e in built.scenario.scripted_wrench)
         figures["stop_force.png"] = lambda f: plot_stop_force(logs, t_force, f)

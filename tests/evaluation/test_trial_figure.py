@@ -1,0 +1,59 @@
+"""The trial summary figure and the top view, drawn from synthetic logs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from guide_diagram.evaluation.metrics import lateral_deviation
+from guide_diagram.evaluation.plots import plot_run
+from guide_diagram.evaluation.trial_figure import _spans, plot_trial, user_robot_distance
+from guide_diagram.sim.diagram import resolve_admittance
+from guide_diagram.sim.scenario import load_scenario
+
+
+class _Run:
+    def __init__(self, name: str) -> None:
+        self.scenario = load_scenario(name)
+        self.admittance_params = resolve_admittance(self.scenario)
+        self.path = self.scenario.path.build()
+
+
+def _logs(run: _Run, n: int = 600) -> dict[str, np.ndarray]:
+    t = np.arange(n) * 0.01
+    s = 0.5 * t
+    poses = np.array([run.path.pose_at(si) for si in s])[:, :3]
+    p_B = poses.copy()
+    p_B[:, 1] += 0.02 * np.sin(t)  # 2 cm to the side
+    p_H = np.column_stack([p_B[:, 0] - 0.6, p_B[:, 1], np.zeros(n), np.zeros(n)])
+    w = np.column_stack([10 * np.ones(n), np.zeros(n), np.zeros(n)])
+    return {"t": t, "s": s, "p_B": p_B, "p_R": poses, "p_C": poses, "p_H": p_H,
+            "v_B": np.column_stack([0.5 * np.ones(n), np.zeros((n, 2))]), "u": w / 20,
+            "w_hat": w, "w_true": w, "phi_hat": np.zeros(n), "phi_true": np.zeros(n),
+            "c_k": np.ones(n), "c_d": np.ones(n), "tank": np.ones(n), "fell": np.array(False)}
+
+
+def test_spans_and_distance():
+    t = np.arange(6.0)
+    assert _spans(t, np.array([0, 1, 1, 0, 1, 1], bool)) == [(1.0, 3.0), (4.0, 5.0)]
+    logs = {"p_H": np.array([[0.0, 0.0, 0, 0]]), "p_B": np.array([[3.0, 4.0, 0.0]])}
+    assert user_robot_distance(logs)[0] == 5.0
+
+
+def test_lateral_deviation_is_signed():
+    run = _Run("stop-force-ideal")
+    s, d = lateral_deviation(run.path, np.array([[1.0, 0.03], [2.0, -0.01]]))
+    np.testing.assert_allclose(s, [1.0, 2.0])
+    np.testing.assert_allclose(d, [0.03, -0.01])
+
+
+def test_plot_run_writes_the_trial_figure_with_a_user(tmp_path):
+    run = _Run("study-test-4")
+    written = plot_run(run, _logs(run), tmp_path)
+    assert {p.name for p in written} == {"top_view.png", "slope_tank.png", "trial.png"}
+    assert all(p.stat().st_size > 20_000 for p in written)
+
+
+def test_plot_trial_alone(tmp_path):
+    run = _Run("study-test-4")
+    plot_trial(run, _logs(run, 2500), tmp_path / "t.png")  # includes the stop at 20 s
+    assert (tmp_path / "t.png").stat().st_size > 20_000
