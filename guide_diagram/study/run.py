@@ -35,6 +35,7 @@ import numpy as np
 
 from guide_diagram.study.design import DESIGNS, FACTORS, design_tests, level_labels
 from guide_diagram.study.executor import _run_dask, _run_local
+from guide_diagram.study.figures import write_study_figure
 from guide_diagram.study.stats import friedman_table, level_means
 from guide_diagram.study.trials import (
     LOCOMOTIONS,
@@ -159,6 +160,7 @@ def run_study(
         elif todo:
             n = workers or os.cpu_count() or 1
             _run_local(todo, trial_fn, min(n, len(todo)), emit)
+    write_study_figure(out)
     return StudyRunResult(
         trials_csv=trials_path, n_trials=len(specs), skipped=len(specs) - len(todo),
         ran=len(todo), failed=counts["failed"], fell=counts["fell"],
