@@ -9,8 +9,10 @@ from pathlib import Path
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.console import Progress, run_table
     from guide_diagram.sim.run import run
     from guide_diagram.sim.scenario import load_scenario
+    from guide_diagram.sim.visualization import local_meshcat
 
     overrides = []
     if args.seed is not None:
@@ -23,14 +25,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out or Path("out") / scenario.name)
     meshcat = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat
-
-        meshcat = Meshcat()
+        meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}")
-    _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
-                     record=args.record)
-    print(json.dumps(summary, indent=2, sort_keys=True))
-    print(f"wrote {out}/log.npz, {out}/summary.json and figures")
+    duration = scenario.duration if args.duration is None else args.duration
+    with Progress(duration, f"simulate {scenario.name}", simulated=True) as progress:
+        _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
+                         record=args.record, progress=progress)
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+        return 1 if summary.get("fell") else 0
+    print(run_table(summary))
+    figures = sorted(p.name for p in out.glob("*.png"))
+    print(f"wrote {out}/: log.npz, summary.json, {', '.join(figures)}")
     if args.record:
         print(f"wrote {args.record}")
     return 1 if summary.get("fell") else 0
@@ -55,8 +61,11 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
         workers=args.workers, dask_address=args.dask, locomotion=args.locomotion,
         duration=args.duration,
     )
-    print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
-          f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
+    print(f"trials     {result.ran} run, {result.skipped} already done, {result.failed} failed, "
+          f"{result.fell} fell (of {result.n_trials})")
+    print(f"wall time  {result.wall_time_s:.0f} s")
+    figure = result.trials_csv.parent / "study.png"
+    print(f"wrote {result.trials_csv}" + (f", {figure}" if figure.exists() else ""))
     return 1 if result.failed else 0
 
 
@@ -118,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default=None, help="output directory (default out/NAME)")
     sim.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
     sim.add_argument("--record", default=None, help="write a self-contained HTML animation")
+    sim.add_argument("--json", action="store_true",
+                     help="print summary.json instead of the table (it is written anyway)")
     sim.set_defaults(func=_cmd_simulate)
 
     study = sub.add_parser("study", help="the L9 human-subject study")

@@ -19,6 +19,7 @@ from pydrake.systems.framework import EventStatus
 from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE, summarize
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.walking import has_fallen, simulate_walk
+from guide_diagram.sim.console import Progress, add_progress_monitor
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import write_outputs, write_text_atomic, write_walk_outputs
 from guide_diagram.sim.scenario import Scenario
@@ -91,12 +92,14 @@ def run(
     out_dir: str | FilePath | None = None,
     meshcat: Meshcat | None = None,
     record: str | FilePath | None = None,
+    progress: Progress | None = None,
 ) -> tuple[dict[str, np.ndarray], dict]:
     """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
 
     With ``out_dir`` it also writes ``log.npz``, ``summary.json`` and the figures;
     ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation
-    (a local Meshcat is created for it if none is given).
+    (a local Meshcat is created for it if none is given); ``progress`` receives the
+    simulated time every 0.1 s of it (:mod:`guide_diagram.sim.console`).
     """
     duration = scenario.duration if duration is None else float(duration)
     if not duration > 0:
@@ -109,12 +112,16 @@ def run(
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
     end_reason = add_run_monitor(simulator, built)
+    if progress is not None:
+        add_progress_monitor(simulator, progress)
     simulator.Initialize()
     if record is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     wall_time_start = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall_time_s = time.perf_counter() - wall_time_start
+    if progress is not None:
+        progress.finish(simulator.get_context().get_time(), end_reason.get("reason", ""))
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from guide_diagram.sim.console import Progress
 from guide_diagram.study.design import DESIGNS, FACTORS, design_tests, level_labels
 from guide_diagram.study.executor import _run_dask, _run_local
 from guide_diagram.study.figures import write_study_figure
@@ -114,7 +115,8 @@ def run_study(
         locomotion: ``"trot"`` (the walking robot) or ``"ideal"`` (the ideal base).
         duration: simulated seconds per trial (default: the scenario's; a trial ends
             2 s after completing the path).
-        progress: show a tqdm progress bar (trials done, time left) on stderr.
+        progress: show the progress on stderr (a bar on a terminal, else a line about
+            every 10 %: trials done, failed, fell, time left).
         trial_fn: the function a worker runs on a :class:`TrialSpec` (a module-level
             function, so it pickles); :func:`run_trial` unless testing.
         on_row: called in this process with each row right after it is written.
@@ -137,21 +139,18 @@ def run_study(
     specs = trial_specs(design, participants, seed, locomotion, duration)
     todo = [s for s in specs if (s.subject, s.test) not in done]
 
-    from tqdm import tqdm
-
-    counts = {"failed": 0, "fell": 0}
+    counts = {"failed": 0, "fell": 0, "done": 0}
     wall_time_start = time.perf_counter()
-    with TrialWriter(trials_path) as writer, tqdm(
-        total=len(todo), unit="trial", desc="study", disable=not progress or not todo,
-        dynamic_ncols=True,
+    with TrialWriter(trials_path) as writer, Progress(
+        len(todo), "study", unit="trials", enabled=progress and bool(todo),
     ) as bar:
 
         def emit(row: dict) -> None:
             writer.write(row)
             counts["failed"] += bool(row.get("error"))
             counts["fell"] += bool(row.get("fell"))
-            bar.set_postfix(failed=counts["failed"], fell=counts["fell"], refresh=False)
-            bar.update(1)
+            counts["done"] += 1
+            bar.update(counts["done"], f"failed {counts['failed']}, fell {counts['fell']}")
             if on_row is not None:
                 on_row(row)
 
