@@ -72,7 +72,7 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
 def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
     from guide_diagram.analysis.estimator import analyze_estimator
 
-    result = analyze_estimator(args.out, quick=args.quick)
+    result = analyze_estimator(args.out, quick=args.quick, progress=True)
     for key in ("observer_bandwidth_hz", "observer_settling_98_s", "filter_bandwidth_hz",
                 "chain_bandwidth_hz", "linearized_observer_bandwidth_hz",
                 "linearized_filter_bandwidth_hz", "linearized_chain_bandwidth_hz",

@@ -113,6 +113,7 @@ from guide_diagram.analysis.sweep import (
     sweep_response,
 )
 from guide_diagram.estimation.momentum_observer import ObserverParams
+from guide_diagram.sim.console import Progress
 
 # ---------------------------------------------------------------------------------------
 # The report: estimator.json and bode.png.
@@ -123,9 +124,10 @@ def _relative_error(value: float | None, reference: float) -> float | None:
     return None if value is None else float(value / reference - 1.0)
 
 
-def sweep_summary(config: SweepConfig, params: ObserverParams) -> dict:
+def sweep_summary(config: SweepConfig, params: ObserverParams,
+                  progress: Progress | None = None) -> dict:
     """Simulates ``config`` and returns its per-frequency gains, phases and bandwidths."""
-    logs = simulate_sweep(config, params)
+    logs = simulate_sweep(config, params, progress=progress)
     resp = sweep_response(logs, config)
     f = resp["frequencies_hz"]
     analytic = chain_response(f, params)
@@ -158,6 +160,7 @@ def analyze_estimator(
     quick: bool = False,
     params: ObserverParams | None = None,
     modes: Sequence[str] | None = None,
+    progress: bool = False,
 ) -> dict:
     """Analytic, linearised and simulated responses; writes estimator.json and bode.png.
 
@@ -167,6 +170,8 @@ def analyze_estimator(
         params: observer parameters (default the paper's).
         modes: sweeps to simulate; default ``("stand",)`` when quick, else
             ``("stand", "trot")``. ``simulated_chain_bandwidth_hz`` is the standing one.
+        progress: show each sweep's progress on stderr
+            (:class:`~guide_diagram.sim.console.Progress`).
     """
     params = ObserverParams() if params is None else params
     params.validate()
@@ -189,7 +194,9 @@ def analyze_estimator(
     result["sweeps"] = {}
     for mode in modes:
         config = quick_sweep(mode) if quick else full_sweep(mode)
-        result["sweeps"][mode] = sweep_summary(config, params)
+        bar = Progress(config.duration, f"analyze estimator: {mode} sweep", simulated=True,
+                       enabled=progress)
+        result["sweeps"][mode] = sweep_summary(config, params, progress=bar)
     stand = result["sweeps"].get("stand")
     result["simulated_chain_bandwidth_hz"] = stand["chain_bandwidth_hz"] if stand else None
     result["simulated_chain_bandwidth_error"] = _relative_error(

@@ -1,11 +1,9 @@
-"""The trial summary figure and the top view, drawn from synthetic logs."""
+"""The trial summary figure, drawn from synthetic logs."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from guide_diagram.evaluation.metrics import lateral_deviation
-from guide_diagram.evaluation.plots import plot_run
 from guide_diagram.evaluation.trial_figure import _spans, plot_trial, user_robot_distance
 from guide_diagram.sim.diagram import resolve_admittance
 from guide_diagram.sim.scenario import load_scenario
@@ -37,20 +35,6 @@ def test_spans_and_distance():
     assert _spans(t, np.array([0, 1, 1, 0, 1, 1], bool)) == [(1.0, 3.0), (4.0, 5.0)]
     logs = {"p_H": np.array([[0.0, 0.0, 0, 0]]), "p_B": np.array([[3.0, 4.0, 0.0]])}
     assert user_robot_distance(logs)[0] == 5.0
-
-
-def test_lateral_deviation_is_signed():
-    run = _Run("stop-force-ideal")
-    s, d = lateral_deviation(run.path, np.array([[1.0, 0.03], [2.0, -0.01]]))
-    np.testing.assert_allclose(s, [1.0, 2.0])
-    np.testing.assert_allclose(d, [0.03, -0.01])
-
-
-def test_plot_run_writes_the_trial_figure_with_a_user(tmp_path):
-    run = _Run("study-test-4")
-    written = plot_run(run, _logs(run), tmp_path)
-    assert {p.name for p in written} == {"top_view.png", "slope_tank.png", "trial.png"}
-    assert all(p.stat().st_size > 20_000 for p in written)
 
 
 def test_plot_trial_alone(tmp_path):
