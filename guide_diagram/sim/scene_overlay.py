@@ -5,8 +5,10 @@ Meshcat paths (under ``/drake``), so that a script can find them:
 
 - ``user/figure`` a human figure standing at the hand p_H (the user's ``human_state``,
   planar, placed on the terrain), ``user/handle`` the link from the grip to the hand;
-- ``force/true`` (ground truth at the grip, magenta) and ``force/estimate`` (the filtered
-  estimate the admittance reads, blue): arrows from the grip, :data:`FORCE_SCALE` m per N;
+- ``force/true`` (ground truth, magenta) and ``force/estimate`` (the filtered estimate the
+  admittance reads, blue): the planar force of the wrench at the base (both are expressed
+  there, in F_B), drawn as arrows from :data:`FORCE_HEIGHT` above the base (clear of the
+  handle and the user), side by side, :data:`FORCE_SCALE` m per N;
 - ``reference/p_R`` and ``reference/p_C``: small frames at the reference and the compliant
   pose (on the terrain);
 - ``slope/c<i>``: a plane patch :data:`PATCH_AHEAD` m ahead of the robot, tilted by the
@@ -37,8 +39,12 @@ from guide_diagram.world.terrain import TerrainParams
 
 #: Publish period of the overlay [s] (as the MeshcatVisualizer).
 PUBLISH_PERIOD = 1.0 / 30.0
-#: Length of a force arrow per newton [m/N] (100 N: 1 m).
-FORCE_SCALE = 0.01
+#: Length of a force arrow per newton [m/N] (50 N: 1 m).
+FORCE_SCALE = 0.02
+#: Height of the force arrows above the base's nominal height [m].
+FORCE_HEIGHT = 0.3
+#: Lateral offset of each force arrow from the base's centre line (+ true, - estimate) [m].
+FORCE_SIDE = 0.07
 #: Distance of the slope patch ahead of the base [m] (where the depth camera looks).
 PATCH_AHEAD = 1.2
 #: Upper edges of the c_k colour bins and their colours (blue: soft, red: stiff).
@@ -66,6 +72,13 @@ def ck_bin(c_k: float) -> int:
 def ground_z(params: TerrainParams, x: float, y: float) -> float:
     """Terrain height at (x, y) [m] (drawing only)."""
     return float(terrain.height_at(params, x, y))
+
+
+def arrow_origin(params: TerrainParams, pose: np.ndarray, side: float) -> np.ndarray:
+    """Tail of a force arrow: FORCE_HEIGHT above the base, ``side`` m to its left."""
+    x, y, yaw = (float(v) for v in pose[:3])
+    return np.array([x - side * math.sin(yaw), y + side * math.cos(yaw),
+                     ground_z(params, x, y) + NOMINAL_BASE_HEIGHT + FORCE_HEIGHT])
 
 
 def grip_position(params: TerrainParams, pose: np.ndarray) -> np.ndarray:
@@ -109,15 +122,15 @@ def patch_pose(params: TerrainParams, pose: np.ndarray, phi_hat: float) -> Rigid
     x, y, yaw = (float(v) for v in pose[:3])
     px, py = x + PATCH_AHEAD * math.cos(yaw), y + PATCH_AHEAD * math.sin(yaw)
     R = RotationMatrix(RollPitchYaw(0.0, -float(phi_hat), yaw))
-    return RigidTransform(R, [px, py, ground_z(params, px, py) + 0.04])
+    return RigidTransform(R, [px, py, ground_z(params, px, py) + 0.08])
 
 
 def _unit_arrow(meshcat: Meshcat, path: str, rgba: Rgba) -> None:
     """An arrow of length 1 along +z of ``path/arrow`` (scaled by its ``scale``)."""
-    meshcat.SetObject(f"{path}/arrow/shaft", Cylinder(0.02, 0.8), rgba)
-    meshcat.SetTransform(f"{path}/arrow/shaft", RigidTransform([0.0, 0.0, 0.4]))
-    meshcat.SetObject(f"{path}/arrow/head", Box(0.08, 0.08, 0.2), rgba)
-    meshcat.SetTransform(f"{path}/arrow/head", RigidTransform([0.0, 0.0, 0.9]))
+    meshcat.SetObject(f"{path}/arrow/shaft", Cylinder(0.025, 0.85), rgba)
+    meshcat.SetTransform(f"{path}/arrow/shaft", RigidTransform([0.0, 0.0, 0.425]))
+    meshcat.SetObject(f"{path}/arrow/head", Box(0.09, 0.09, 0.15), rgba)
+    meshcat.SetTransform(f"{path}/arrow/head", RigidTransform([0.0, 0.0, 0.925]))
 
 
 def _triad(meshcat: Meshcat, path: str, size: float, opacity: float = 1.0) -> None:
@@ -204,7 +217,7 @@ class SceneOverlay(LeafSystem):
         _triad(m, "reference/p_R", 0.35)
         _triad(m, "reference/p_C", 0.25, opacity=0.6)
         for i, (_, rgb) in enumerate(CK_BINS):
-            m.SetObject(f"slope/c{i}", Box(0.9, 0.7, 0.02), Rgba(*rgb, 0.75))
+            m.SetObject(f"slope/c{i}", Box(0.9, 0.7, 0.02), Rgba(*rgb, 1.0))
         if self._has_user:
             hand_height = NOMINAL_BASE_HEIGHT + grip_offset_B()[2]
             _human_figure(m, "user/figure", hand_height)
@@ -226,7 +239,7 @@ class SceneOverlay(LeafSystem):
     def _planar_frame(self, path: str, pose: np.ndarray, t: float) -> None:
         x, y, yaw = (float(v) for v in pose[:3])
         X = RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x, y, ground_z(self._terrain, x, y)
-                                                          + 0.03])
+                                                          + 0.07])
         self._meshcat.SetTransform(path, X, t)
 
     def _publish(self, context: Context) -> EventStatus:
@@ -234,9 +247,11 @@ class SceneOverlay(LeafSystem):
         pose = self._value("robot_pose", context)
         yaw = float(pose[2])
         grip = grip_position(self._terrain, pose)
-        for name, port in (("true", "wrench_true"), ("estimate", "wrench_estimate")):
+        for name, port, side in (("true", "wrench_true", FORCE_SIDE),
+                                 ("estimate", "wrench_estimate", -FORCE_SIDE)):
             force = force_in_world(self._value(port, context), yaw)
-            self._segment(f"force/{name}", grip, grip + FORCE_SCALE * force, t)
+            tail = arrow_origin(self._terrain, pose, side)
+            self._segment(f"force/{name}", tail, tail + FORCE_SCALE * force, t)
         self._planar_frame("reference/p_R", self._value("reference_pose", context), t)
         self._planar_frame("reference/p_C", self._value("compliant_pose", context), t)
         phi_hat = float(self._value("slope", context)[0])

@@ -39,6 +39,9 @@ def local_meshcat(host: str = "localhost", port: int | None = None) -> Meshcat:
     return Meshcat(params)
 
 
+#: Height of the drawn path above the terrain [m] (lower, the ground hides it in the
+#: depth buffer seen from a few metres).
+PATH_HEIGHT = 0.05
 #: Camera position relative to the robot's ground point, in F_W [m].
 CAMERA_OFFSET = (-2.4, -3.4, 1.9)
 #: Height of the point the camera looks at above the robot's ground point [m].
@@ -123,9 +126,9 @@ def add_visualization(
     )
     s = np.linspace(0.0, path.length, max(50, int(path.length * 10)))
     xy = np.array([path.pose_at(si)[:2] for si in s])
-    z = np.asarray(terrain.height_at(scenario.terrain, xy[:, 0], xy[:, 1])) + 0.02
+    z = np.asarray(terrain.height_at(scenario.terrain, xy[:, 0], xy[:, 1])) + PATH_HEIGHT
     meshcat.SetLine("path/line", np.vstack([xy.T, z]), line_width=3.0,
                     rgba=Rgba(0.1, 0.4, 0.9, 1.0))
     vertices, faces = path_ribbon(xy, z, width=0.1)
-    meshcat.SetTriangleMesh("path/ribbon", vertices, faces, Rgba(0.1, 0.4, 0.9, 0.8))
+    meshcat.SetTriangleMesh("path/ribbon", vertices, faces, Rgba(0.1, 0.4, 0.9, 1.0))
     frame_robot(meshcat, start_ground_point(scenario))

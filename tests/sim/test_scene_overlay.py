@@ -12,7 +12,9 @@ from guide_diagram.sim.diagram import build_guide_diagram
 from guide_diagram.sim.scenario import load_scenario
 from guide_diagram.sim.scene_overlay import (
     CK_BINS,
+    FORCE_HEIGHT,
     PATCH_AHEAD,
+    arrow_origin,
     ck_bin,
     force_in_world,
     grip_position,
@@ -34,6 +36,13 @@ def test_segment_transform_points_z_at_the_end():
 def test_force_in_world_rotates_by_yaw():
     np.testing.assert_allclose(force_in_world(np.array([10.0, 0.0, 5.0]), math.pi / 2),
                                [0.0, 10.0, 0.0], atol=1e-12)
+
+
+def test_force_arrows_start_above_the_base_side_by_side():
+    params = TerrainParams(layout="flat")
+    left = arrow_origin(params, np.array([1.0, 2.0, math.pi / 2]), 0.1)
+    np.testing.assert_allclose(left[:2], [0.9, 2.0], atol=1e-12)  # left of a base facing +y
+    assert left[2] > FORCE_HEIGHT
 
 
 def test_ck_bins_are_ordered():
