@@ -71,6 +71,8 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+import time
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -113,7 +115,6 @@ from guide_diagram.analysis.sweep import (
     sweep_response,
 )
 from guide_diagram.estimation.momentum_observer import ObserverParams
-from guide_diagram.sim.console import Progress
 
 # ---------------------------------------------------------------------------------------
 # The report: estimator.json and bode.png.
@@ -124,10 +125,9 @@ def _relative_error(value: float | None, reference: float) -> float | None:
     return None if value is None else float(value / reference - 1.0)
 
 
-def sweep_summary(config: SweepConfig, params: ObserverParams,
-                  progress: Progress | None = None) -> dict:
+def sweep_summary(config: SweepConfig, params: ObserverParams) -> dict:
     """Simulates ``config`` and returns its per-frequency gains, phases and bandwidths."""
-    logs = simulate_sweep(config, params, progress=progress)
+    logs = simulate_sweep(config, params)
     resp = sweep_response(logs, config)
     f = resp["frequencies_hz"]
     analytic = chain_response(f, params)
@@ -170,8 +170,7 @@ def analyze_estimator(
         params: observer parameters (default the paper's).
         modes: sweeps to simulate; default ``("stand",)`` when quick, else
             ``("stand", "trot")``. ``simulated_chain_bandwidth_hz`` is the standing one.
-        progress: show each sweep's progress on stderr
-            (:class:`~guide_diagram.sim.console.Progress`).
+        progress: a line on stderr before and after each simulated sweep.
     """
     params = ObserverParams() if params is None else params
     params.validate()
@@ -194,9 +193,14 @@ def analyze_estimator(
     result["sweeps"] = {}
     for mode in modes:
         config = quick_sweep(mode) if quick else full_sweep(mode)
-        bar = Progress(config.duration, f"analyze estimator: {mode} sweep", simulated=True,
-                       enabled=progress)
-        result["sweeps"][mode] = sweep_summary(config, params, progress=bar)
+        if progress:
+            print(f"analyze estimator: simulating the {mode} sweep ({config.duration:.0f} s "
+                  "simulated)...", file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        result["sweeps"][mode] = sweep_summary(config, params)
+        if progress:
+            print(f"analyze estimator: {mode} sweep done in "
+                  f"{time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
     stand = result["sweeps"].get("stand")
     result["simulated_chain_bandwidth_hz"] = stand["chain_bandwidth_hz"] if stand else None
     result["simulated_chain_bandwidth_error"] = _relative_error(

@@ -21,7 +21,6 @@ from scipy.optimize import brentq
 from guide_diagram.analysis.chain import HALF_POWER_GAIN
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import ObserverParams
-from guide_diagram.sim.console import Progress, add_progress_monitor
 
 # ---------------------------------------------------------------------------------------
 # Simulated sine sweep on the robot.
@@ -143,10 +142,9 @@ def full_sweep(mode: str = "stand") -> SweepConfig:
 
 
 def simulate_sweep(
-    config: SweepConfig, params: ObserverParams | None = None, progress: Progress | None = None
+    config: SweepConfig, params: ObserverParams | None = None
 ) -> dict[str, np.ndarray]:
-    """Runs the sweep on the full plant; logs at 100 Hz (``progress``: the simulated time is
-    reported to it, :mod:`guide_diagram.sim.console`).
+    """Runs the sweep on the full plant; logs at 100 Hz.
 
     Returns ``t``, ``force_W`` (N×3, applied at the grip), ``yaw`` (N, base, ground truth
     for the comparison only), ``w_raw`` and ``w_hat`` (N×3, observer and filtered, heading
@@ -200,12 +198,8 @@ def simulate_sweep(
     }
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    if progress is not None:
-        add_progress_monitor(simulator, progress)
     simulator.Initialize()
     simulator.AdvanceTo(config.duration)
-    if progress is not None:
-        progress.finish(simulator.get_context().get_time())
     context = simulator.get_context()
     out = {key: log.FindLog(context).data() for key, log in loggers.items()}
     t = loggers["x"].FindLog(context).sample_times()

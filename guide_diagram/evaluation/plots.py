@@ -124,13 +124,19 @@ def plot_top_view(built: RunDescription, logs: dict[str, np.ndarray], out: FileP
             label="robot $p_B$")
     ax.plot(*logs["p_B"][0, :2], "o", color="tab:blue", markersize=5)
     ax.plot(*logs["p_B"][-1, :2], "s", color="tab:blue", markersize=5)
-    span = np.ptp(np.vstack([xy, logs["p_B"][:, :2]]), axis=0)
-    if span[0] < 4 * max(span[1], 1.0) and span[1] < 4 * max(span[0], 1.0):
-        ax.set_aspect("equal", adjustable="datalim")
-    else:  # a long straight run: equal scale would flatten everything into a line
-        pad = max(1.5, 0.1 * span[1])
-        ax.set_ylim(min(xy[:, 1].min(), built.scenario.terrain.slope_center_y - 2.5) - pad,
-                    max(xy[:, 1].max(), built.scenario.terrain.slope_center_y + 2.5) + pad)
+    points = [xy, logs["p_B"][:, :2]] + ([logs["p_H"][:, :2]] if "p_H" in logs else [])
+    lo, hi = np.vstack(points).min(axis=0) - 1.0, np.vstack(points).max(axis=0) + 1.0
+    span = hi - lo
+    elongated = span[0] > 4 * span[1] or span[1] > 4 * span[0]
+    if elongated:
+        # A long straight run: equal scale would flatten everything into a line; show the
+        # slope strip across it instead (the deviation panel below has the detail).
+        centre, width = built.scenario.terrain.slope_center_y, built.scenario.terrain.slope_width
+        lo[1], hi[1] = min(lo[1], centre - width / 2 - 0.5), max(hi[1], centre + width / 2 + 0.5)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    if not elongated:
+        ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("top view (o start, \u25a1 end)")
