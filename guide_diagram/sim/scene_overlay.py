@@ -13,6 +13,8 @@ Meshcat paths (under ``/drake``), so that a script can find them:
   pose (on the terrain);
 - ``slope/c<i>``: a plane patch :data:`PATCH_AHEAD` m ahead of the robot, tilted by the
   slope estimate phi_hat and coloured by c_k (one patch per colour bin, the others hidden);
+  ``slope/invalid`` (grey) instead while the depth-camera estimator has no valid plane
+  (it then holds its last phi);
 - ``chase``: an empty node at the robot's ground point, which the recording's camera
   follows (:func:`guide_diagram.sim.visualization.recording_html`).
 
@@ -183,6 +185,7 @@ class SceneOverlay(LeafSystem):
         - slope
         - stiffness_scale
         - human_state (with a user only)
+        - slope_valid (with the depth-camera estimator only)
 
     Poses are planar (x, y, yaw in F_W), wrenches (f_x, f_y, tau_z) in F_B, ``human_state``
     the user's hand (x, y, v_x, v_y) in F_W. A periodic publish at :data:`PUBLISH_PERIOD`
@@ -191,7 +194,8 @@ class SceneOverlay(LeafSystem):
     """
 
     def __init__(self, meshcat: Meshcat, terrain_params: TerrainParams, has_user: bool,
-                 period: float = PUBLISH_PERIOD, follow: bool = True) -> None:
+                 period: float = PUBLISH_PERIOD, follow: bool = True,
+                 has_validity: bool = False) -> None:
         super().__init__()
         self._meshcat = meshcat
         self._follow = follow
@@ -203,9 +207,11 @@ class SceneOverlay(LeafSystem):
         )}
         if has_user:
             self._ports["human_state"] = self.DeclareVectorInputPort("human_state", 4)
+        if has_validity:
+            self._ports["slope_valid"] = self.DeclareVectorInputPort("slope_valid", 1)
         self._shown_bin: list[int | None] = [None]
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
-        self.DeclareInitializationPublishEvent(self._publish)
+        self.DeclareInitializationPublishEvent(self._initialize)
         self._draw_objects()
 
     def _draw_objects(self) -> None:
@@ -218,6 +224,7 @@ class SceneOverlay(LeafSystem):
         _triad(m, "reference/p_C", 0.25, opacity=0.6)
         for i, (_, rgb) in enumerate(CK_BINS):
             m.SetObject(f"slope/c{i}", Box(0.9, 0.7, 0.02), Rgba(*rgb, 1.0))
+        m.SetObject("slope/invalid", Box(0.9, 0.7, 0.02), Rgba(0.55, 0.55, 0.55, 1.0))
         if self._has_user:
             hand_height = NOMINAL_BASE_HEIGHT + grip_offset_B()[2]
             _human_figure(m, "user/figure", hand_height)
@@ -242,6 +249,10 @@ class SceneOverlay(LeafSystem):
                                                           + 0.07])
         self._meshcat.SetTransform(path, X, t)
 
+    def _initialize(self, context: Context) -> EventStatus:
+        self._shown_bin[0] = None  # a new run (or recording) sets every patch's visibility
+        return self._publish(context)
+
     def _publish(self, context: Context) -> EventStatus:
         m, t = self._meshcat, context.get_time()
         pose = self._value("robot_pose", context)
@@ -257,9 +268,12 @@ class SceneOverlay(LeafSystem):
         phi_hat = float(self._value("slope", context)[0])
         m.SetTransform("slope", patch_pose(self._terrain, pose, phi_hat), t)
         shown = ck_bin(float(self._value("stiffness_scale", context)[0]))
+        if "slope_valid" in self._ports and self._value("slope_valid", context)[0] < 0.5:
+            shown = len(CK_BINS)
         if shown != self._shown_bin[0]:
-            for i in range(len(CK_BINS)):
-                m.SetProperty(f"slope/c{i}", "visible", i == shown, t)
+            for i in range(len(CK_BINS) + 1):
+                name = f"slope/c{i}" if i < len(CK_BINS) else "slope/invalid"
+                m.SetProperty(name, "visible", i == shown, t)
             self._shown_bin[0] = shown
         ground = np.array([pose[0], pose[1], ground_z(self._terrain, pose[0], pose[1])])
         m.SetTransform("chase", RigidTransform(ground), t)
@@ -278,14 +292,17 @@ class SceneOverlay(LeafSystem):
 def add_scene_overlay(builder, meshcat: Meshcat, terrain_params: TerrainParams,
                       ports: dict) -> SceneOverlay:
     """Adds a :class:`SceneOverlay` fed from ``ports`` (the diagram's log ports, keyed as in
-    log.npz: p_B, p_R, p_C, w_true, w_hat, phi_hat, c_k and, with a user, p_H)."""
+    log.npz: p_B, p_R, p_C, w_true, w_hat, phi_hat, c_k and, where present, p_H and
+    slope_valid)."""
     overlay = builder.AddNamedSystem(
-        "scene_overlay", SceneOverlay(meshcat, terrain_params, has_user="p_H" in ports)
+        "scene_overlay", SceneOverlay(meshcat, terrain_params, has_user="p_H" in ports,
+                                      has_validity="slope_valid" in ports)
     )
     for name, key in (("robot_pose", "p_B"), ("reference_pose", "p_R"),
                       ("compliant_pose", "p_C"), ("wrench_true", "w_true"),
                       ("wrench_estimate", "w_hat"), ("slope", "phi_hat"),
-                      ("stiffness_scale", "c_k"), ("human_state", "p_H")):
+                      ("stiffness_scale", "c_k"), ("human_state", "p_H"),
+                      ("slope_valid", "slope_valid")):
         if key in ports and overlay.HasInputPort(name):
             builder.Connect(ports[key], overlay.GetInputPort(name))
     return overlay

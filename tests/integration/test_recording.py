@@ -133,9 +133,13 @@ def test_the_robot_is_on_screen_at_the_start(probe):
 
 
 def test_screenshots(probe, tmp_path):
-    """The canvas at the start and near the end, as PNG files in the test's tmp folder
-    (read from the page: ``chromium --screenshot`` does not return on this page headless
-    once the chase camera script runs, while ``--dump-dom`` does)."""
+    """The canvas at the start and near the end, as PNG files in the test's tmp folder.
+
+    Read from the page (``toDataURL`` after a render) rather than with ``chromium
+    --screenshot``: on this loaded 2-core machine ``--screenshot`` of a Meshcat page
+    sometimes never returns (seen with and without the chase camera script), while
+    ``--dump-dom`` has returned every time.
+    """
     for name, image in zip(("start", "end"), probe["images"], strict=True):
         data = base64.b64decode(image.split(",", 1)[1])
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000

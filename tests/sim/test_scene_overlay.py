@@ -72,3 +72,13 @@ def test_a_run_draws_the_named_paths():
     # No meshcat: no overlay.
     assert not build_guide_diagram(scenario, with_loggers=False).diagram.HasSubsystemNamed(
         "scene_overlay")
+
+
+def test_with_the_depth_camera_the_patch_shows_when_the_estimate_is_invalid():
+    meshcat = local_meshcat()
+    built = build_guide_diagram(load_scenario("slope-tank-ideal"), with_loggers=False,
+                                meshcat=meshcat)
+    overlay = built.diagram.GetSubsystemByName("scene_overlay")
+    assert overlay.HasInputPort("slope_valid") and overlay.HasInputPort("human_state")
+    Simulator(built.diagram).AdvanceTo(0.3)
+    assert meshcat.HasPath("/drake/slope/invalid")
