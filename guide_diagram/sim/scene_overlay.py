@@ -57,6 +57,8 @@ CK_BINS: tuple[tuple[float, tuple[float, float, float]], ...] = (
     (1.5, (1.0, 0.65, 0.15)),
     (math.inf, (0.9, 0.15, 0.1)),
 )
+#: The live Meshcat's button that turns the chase camera off and on again.
+FOLLOW_BUTTON = "Chase camera (on/off)"
 #: Offset of the user's body centre from the hand, in the handle's heading frame [m].
 BODY_BEHIND_HAND = 0.35
 _TRUE_RGBA = Rgba(0.85, 0.1, 0.65, 1.0)
@@ -190,7 +192,9 @@ class SceneOverlay(LeafSystem):
     Poses are planar (x, y, yaw in F_W), wrenches (f_x, f_y, tau_z) in F_B, ``human_state``
     the user's hand (x, y, v_x, v_y) in F_W. A periodic publish at :data:`PUBLISH_PERIOD`
     (and one at initialization) sets the transforms; it has no outputs and no state.
-    ``follow``: the live camera follows the robot (a chase view, re-aimed at each publish).
+    ``follow``: the live camera follows the robot (a chase view, re-aimed at each publish);
+    the button :data:`FOLLOW_BUTTON` in Meshcat's controls turns it off (to orbit freely)
+    and on again.
     """
 
     def __init__(self, meshcat: Meshcat, terrain_params: TerrainParams, has_user: bool,
@@ -210,6 +214,9 @@ class SceneOverlay(LeafSystem):
         if has_validity:
             self._ports["slope_valid"] = self.DeclareVectorInputPort("slope_valid", 1)
         self._shown_bin: list[int | None] = [None]
+        if follow:
+            meshcat.DeleteButton(FOLLOW_BUTTON, strict=False)
+            meshcat.AddButton(FOLLOW_BUTTON)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
         self.DeclareInitializationPublishEvent(self._initialize)
         self._draw_objects()
@@ -277,7 +284,7 @@ class SceneOverlay(LeafSystem):
             self._shown_bin[0] = shown
         ground = np.array([pose[0], pose[1], ground_z(self._terrain, pose[0], pose[1])])
         m.SetTransform("chase", RigidTransform(ground), t)
-        if self._follow:
+        if self._follow and m.GetButtonClicks(FOLLOW_BUTTON) % 2 == 0:
             frame_robot(m, ground)
         if self._has_user:
             h = self._value("human_state", context)

@@ -82,3 +82,17 @@ def test_with_the_depth_camera_the_patch_shows_when_the_estimate_is_invalid():
     assert overlay.HasInputPort("slope_valid") and overlay.HasInputPort("human_state")
     Simulator(built.diagram).AdvanceTo(0.3)
     assert meshcat.HasPath("/drake/slope/invalid")
+
+
+def test_the_chase_button_turns_the_live_follow_off():
+    from guide_diagram.sim.scene_overlay import FOLLOW_BUTTON
+
+    meshcat = local_meshcat()
+    built = build_guide_diagram(load_scenario("stop-force-ideal"), with_loggers=False,
+                                meshcat=meshcat)
+    assert meshcat.GetButtonClicks(FOLLOW_BUTTON) == 0
+    simulator = Simulator(built.diagram)
+    simulator.AdvanceTo(0.1)
+    # A second build on the same Meshcat replaces the button instead of failing.
+    build_guide_diagram(load_scenario("stop-force-ideal"), with_loggers=False, meshcat=meshcat)
+    assert meshcat.GetButtonClicks(FOLLOW_BUTTON) == 0
