@@ -9,6 +9,7 @@ participant x test grid. Written by ``study run`` next to ``trials.csv``.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -84,9 +85,17 @@ def plot_study(csv_path: str | Path, out: str | Path) -> Path | None:
 
 
 def write_study_figure(out_dir: str | Path) -> Path | None:
-    """``out_dir/study.png`` from ``out_dir/trials.csv`` (None when there is no trial)."""
+    """``out_dir/study.png`` from ``out_dir/trials.csv`` (None when there is no trial).
+
+    A figure that cannot be drawn (an unreadable file) is reported on stderr and gives
+    None: the trials are already written, a figure must not fail the study.
+    """
     out_dir = Path(out_dir)
     csv_path = out_dir / TRIALS_FILE
     if not csv_path.exists():
         return None
-    return plot_study(csv_path, out_dir / STUDY_FIGURE)
+    try:
+        return plot_study(csv_path, out_dir / STUDY_FIGURE)
+    except (ValueError, OSError) as e:
+        print(f"study figure not written: {e}", file=sys.stderr)
+        return None

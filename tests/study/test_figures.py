@@ -34,3 +34,9 @@ def test_write_study_figure(tmp_path):
     _write(tmp_path)
     out = write_study_figure(tmp_path)
     assert out == tmp_path / STUDY_FIGURE and out.stat().st_size > 20_000
+
+
+def test_an_unreadable_file_is_reported_not_raised(tmp_path, capsys):
+    (tmp_path / study_trials.TRIALS_FILE).write_text("not,the,header\n1,2,3\n")
+    assert write_study_figure(tmp_path) is None
+    assert "study figure not written" in capsys.readouterr().err
