@@ -33,18 +33,8 @@ FLAGS = ["--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-
 PROBE = """
 <script>
 setTimeout(function () {
-  const out = {paths: [], base: null, ndc: null, images: []};
+  const out = {paths: [], base: null, ndc: null, images: [], ndc_at: []};
   try {
-    viewer.animator.pause();
-    for (const t of [%(shots)s]) {
-      viewer.animator.seek(t);
-      viewer.render();
-      viewer.render();  // the chase camera moves in the first render
-      out.images.push(viewer.renderer.domElement.toDataURL("image/png"));
-    }
-    viewer.animator.seek(%(seek)s);
-    viewer.render();
-    viewer.render();
     function walk(node, prefix) {
       for (const name in node.children) {
         const path = prefix + "/" + name;
@@ -53,18 +43,29 @@ setTimeout(function () {
       }
     }
     walk(viewer.scene_tree, "");
-    const base = out.paths.find(p => /guide_dog\\/base$/.test(p));
-    if (base) {
-      out.base = base;
-      const obj = viewer.scene_tree.find(base.split("/").filter(s => s)).object;
+    out.base = out.paths.find(p => /guide_dog\\/base$/.test(p)) || null;
+    function base_ndc() {
+      if (!out.base) { return null; }
+      const obj = viewer.scene_tree.find(out.base.split("/").filter(s => s)).object;
       obj.updateWorldMatrix(true, false);
       const v = new MeshCat.THREE.Vector3();
       obj.getWorldPosition(v);
-      out.world = [v.x, v.y, v.z];
       viewer.camera.updateMatrixWorld(true);
       v.project(viewer.camera);
-      out.ndc = [v.x, v.y, v.z];
+      return [v.x, v.y, v.z];
     }
+    viewer.animator.pause();
+    for (const t of [%(shots)s]) {
+      viewer.animator.seek(t);
+      viewer.render();
+      viewer.render();  // the chase camera moves in the first render
+      out.images.push(viewer.renderer.domElement.toDataURL("image/png"));
+      out.ndc_at.push(base_ndc());
+    }
+    viewer.animator.seek(%(seek)s);
+    viewer.render();
+    viewer.render();
+    out.ndc = base_ndc();
   } catch (e) { out.error = String(e); }
   const pre = document.createElement("pre");
   pre.id = "probe";
@@ -127,9 +128,10 @@ def test_the_scene_holds_robot_user_forces_reference_and_path(probe):
         assert any(p == needed or p.startswith(needed + "/") for p in paths), needed
 
 
-def test_the_robot_is_on_screen_at_the_start(probe):
-    x, y, z = probe["ndc"]
-    assert -0.8 < x < 0.8 and -0.8 < y < 0.8 and -1.0 < z < 1.0, probe["ndc"]
+def test_the_robot_is_on_screen_at_the_start_and_the_camera_follows_it(probe):
+    for ndc in (probe["ndc"], *probe["ndc_at"]):  # t = 0, then the shots (0 and 2.9 s)
+        x, y, z = ndc
+        assert -0.8 < x < 0.8 and -0.8 < y < 0.8 and -1.0 < z < 1.0, ndc
 
 
 def test_screenshots(probe, tmp_path):
