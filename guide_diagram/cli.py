@@ -41,10 +41,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from guide_diagram.sim.console import Progress, run_table
     from guide_diagram.sim.outputs import strict_json
     from guide_diagram.sim.run import check_duration, run
     from guide_diagram.sim.run_folder import check_output_dir, check_output_file, check_run_folder
     from guide_diagram.sim.scenario import load_scenario
+    from guide_diagram.sim.visualization import local_meshcat
 
     # Everything is checked before anything is built or simulated.
     if args.out is not None:
@@ -65,14 +67,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     args.error_dir = out
     meshcat = None
     if args.meshcat:
-        from guide_diagram.sim.visualization import local_meshcat
-
         meshcat = local_meshcat(host=args.meshcat_host)
         print(f"Meshcat: {meshcat.web_url()} (listening on {args.meshcat_host})")
-    _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
-                     record=args.record)
-    print(json.dumps(strict_json(summary), indent=2, sort_keys=True))
-    print(f"wrote {out}/log.npz, {out}/summary.json and figures")
+    duration = scenario.duration if args.duration is None else args.duration
+    with Progress(duration, f"simulate {scenario.name}", simulated=True) as progress:
+        _, summary = run(scenario, duration=args.duration, out_dir=out, meshcat=meshcat,
+                         record=args.record, progress=progress)
+    if args.json:
+        print(json.dumps(strict_json(summary), indent=2, sort_keys=True))
+    else:
+        print(run_table(summary))
+        figures = sorted(p.name for p in out.glob("*.png"))
+        print(f"wrote {out}/: log.npz, summary.json, {', '.join(figures)}")
     if args.record:
         print(f"wrote {args.record}")
     if summary.get("fell") or summary.get("runaway"):
@@ -126,8 +132,11 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
         workers=args.workers, dask_address=args.dask, locomotion=args.locomotion,
         duration=args.duration, factors=factors,
     )
-    print(f"{result.ran} trial(s) run, {result.skipped} already done, {result.failed} "
-          f"failed, {result.fell} fell, in {result.wall_time_s:.0f} s; wrote {result.trials_csv}")
+    print(f"trials     {result.ran} run, {result.skipped} already done, {result.failed} failed, "
+          f"{result.fell} fell (of {result.n_trials})")
+    print(f"wall time  {result.wall_time_s:.0f} s")
+    figure = result.trials_csv.parent / "study.png"
+    print(f"wrote {result.trials_csv}" + (f", {figure}" if figure.exists() else ""))
     return EXIT_INTERNAL if result.failed else EXIT_OK
 
 
@@ -156,7 +165,7 @@ def _cmd_analyze_estimator(args: argparse.Namespace) -> int:
 
     check_output_dir(args.out)
 
-    result = analyze_estimator(args.out, quick=args.quick)
+    result = analyze_estimator(args.out, quick=args.quick, progress=True)
     for key in ("observer_bandwidth_hz", "observer_settling_98_s", "filter_bandwidth_hz",
                 "chain_bandwidth_hz", "linearized_observer_bandwidth_hz",
                 "linearized_filter_bandwidth_hz", "linearized_chain_bandwidth_hz",
@@ -227,6 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--record", default=None,
                      help="write a self-contained HTML animation (its Meshcat listens on "
                           "localhost only)")
+    sim.add_argument("--json", action="store_true",
+                     help="print summary.json instead of the table (it is written anyway)")
     sim.set_defaults(func=_cmd_simulate)
 
     study = sub.add_parser("study", help="the L9 human-subject study")

@@ -71,6 +71,8 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+import time
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -158,6 +160,7 @@ def analyze_estimator(
     quick: bool = False,
     params: ObserverParams | None = None,
     modes: Sequence[str] | None = None,
+    progress: bool = False,
 ) -> dict:
     """Analytic, linearised and simulated responses; writes estimator.json and bode.png.
 
@@ -167,6 +170,7 @@ def analyze_estimator(
         params: observer parameters (default the paper's).
         modes: sweeps to simulate; default ``("stand",)`` when quick, else
             ``("stand", "trot")``. ``simulated_chain_bandwidth_hz`` is the standing one.
+        progress: a line on stderr before and after each simulated sweep.
     """
     params = ObserverParams() if params is None else params
     params.validate()
@@ -189,7 +193,14 @@ def analyze_estimator(
     result["sweeps"] = {}
     for mode in modes:
         config = quick_sweep(mode) if quick else full_sweep(mode)
+        if progress:
+            print(f"analyze estimator: simulating the {mode} sweep ({config.duration:.0f} s "
+                  "simulated)...", file=sys.stderr, flush=True)
+        start = time.perf_counter()
         result["sweeps"][mode] = sweep_summary(config, params)
+        if progress:
+            print(f"analyze estimator: {mode} sweep done in "
+                  f"{time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
     stand = result["sweeps"].get("stand")
     result["simulated_chain_bandwidth_hz"] = stand["chain_bandwidth_hz"] if stand else None
     result["simulated_chain_bandwidth_error"] = _relative_error(

@@ -20,6 +20,7 @@ from pydrake.systems.framework import EventStatus
 from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE, summarize
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.walking import has_fallen, simulate_walk
+from guide_diagram.sim.console import Progress, add_progress_monitor
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import (
     non_finite_notes,
@@ -35,7 +36,7 @@ from guide_diagram.sim.run_folder import (
     start_writing,
 )
 from guide_diagram.sim.scenario import MAX_DURATION, Scenario
-from guide_diagram.sim.visualization import local_meshcat
+from guide_diagram.sim.visualization import local_meshcat, recording_html
 from guide_diagram.world import terrain
 from guide_diagram.world.ground_truth import true_slope_log
 
@@ -139,6 +140,7 @@ def run(
     out_dir: str | FilePath | None = None,
     meshcat: Meshcat | None = None,
     record: str | FilePath | None = None,
+    progress: Progress | None = None,
 ) -> tuple[dict[str, np.ndarray], dict]:
     """Run ``scenario`` for ``duration`` (default: the scenario's); returns (logs, summary).
 
@@ -148,7 +150,8 @@ def run(
     ``meshcat`` shows the run live; ``record`` writes a self-contained HTML animation (a
     Meshcat bound to localhost is created for it if none is given). ``summary`` has
     ``fell``, ``runaway`` (ideal base) and ``end_reason``; non-finite numbers are listed
-    in ``notes`` (summary.json writes them as null).
+    in ``notes`` (summary.json writes them as null). ``progress`` receives the
+    simulated time every 0.1 s of it (:mod:`guide_diagram.sim.console`).
     """
     scenario.validate()
     duration = check_duration(scenario.duration if duration is None else duration)
@@ -158,15 +161,16 @@ def run(
             raise ValueError(f"--record animates at most {MAX_RECORD_DURATION:g} s (its frames "
                              f"are kept in memory; got duration {duration:g} s)")
     if out_dir is None:
-        return _run(scenario, duration, None, meshcat, record)
+        return _run(scenario, duration, None, meshcat, record, progress)
     check_run_folder(out_dir)
     with locked(out_dir, "simulate"):
         check_run_folder(out_dir)
-        return _run(scenario, duration, FilePath(out_dir), meshcat, record)
+        return _run(scenario, duration, FilePath(out_dir), meshcat, record, progress)
 
 
 def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
-         meshcat: Meshcat | None, record) -> tuple[dict[str, np.ndarray], dict]:
+         meshcat: Meshcat | None, record,
+         progress: Progress | None = None) -> tuple[dict[str, np.ndarray], dict]:
     if scenario.walk_command:
         return _run_walk(scenario, duration, out_dir)
     if record is not None and meshcat is None:
@@ -175,6 +179,8 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
     end_reason = add_run_monitor(simulator, built)
+    if progress is not None:
+        add_progress_monitor(simulator, progress)
     try:  # the input was validated and the diagram built: a ValueError is not the input's
         simulator.Initialize()
         if record is not None:
@@ -184,6 +190,8 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
         wall_time_s = time.perf_counter() - wall_time_start
     except ValueError as e:
         raise RuntimeError(f"the simulation failed on validated input: {e}") from e
+    if progress is not None:
+        progress.finish(simulator.get_context().get_time(), end_reason.get("reason", ""))
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
         logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
@@ -199,7 +207,7 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
     if record is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
-        write_text_atomic(FilePath(record), meshcat.StaticHtml())
+        write_text_atomic(FilePath(record), recording_html(meshcat, scenario))
     if out_dir is not None:
         write_outputs(built, logs, summary, out_dir)
         finish_writing(out_dir)

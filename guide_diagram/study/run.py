@@ -39,10 +39,12 @@ from pathlib import Path
 
 import numpy as np
 
+from guide_diagram.sim.console import Progress
 from guide_diagram.sim.run_folder import locked
 from guide_diagram.study.design import DESIGNS, FACTORS, design_tests, level_labels
 from guide_diagram.study.executor import _run_dask, _run_local
 from guide_diagram.study.factors import DESIGN_KINDS, factor_design
+from guide_diagram.study.figures import write_study_figure
 from guide_diagram.study.stats import friedman_table, level_means
 from guide_diagram.study.trials import (
     FACTOR_TRIAL_COLUMNS,
@@ -136,7 +138,8 @@ def run_study(
         locomotion: ``"trot"`` (the walking robot) or ``"ideal"`` (the ideal base).
         duration: simulated seconds per trial (default: the scenario's; a trial ends
             2 s after completing the path).
-        progress: show a tqdm progress bar (trials done, time left) on stderr.
+        progress: show the progress on stderr (a bar on a terminal, else a line about
+            every 10 %: trials done, failed, fell, time left).
         trial_fn: the function a worker runs on a :class:`TrialSpec` (a module-level
             function, so it pickles); :func:`run_trial` unless testing.
         on_row: called in this process with each row right after it is written.
@@ -178,22 +181,19 @@ def _run_locked(
     specs = trial_specs(design, participants, seed, locomotion, duration, runs)
     todo = [s for s in specs if (s.subject, s.test) not in done]
 
-    from tqdm import tqdm
-
-    counts = {"failed": 0, "fell": 0}
+    counts = {"failed": 0, "fell": 0, "done": 0}
     wall_time_start = time.perf_counter()
     columns = TRIAL_COLUMNS if runs is None else FACTOR_TRIAL_COLUMNS
-    with TrialWriter(trials_path, columns) as writer, tqdm(
-        total=len(todo), unit="trial", desc="study", disable=not progress or not todo,
-        dynamic_ncols=True,
+    with TrialWriter(trials_path, columns) as writer, Progress(
+        len(todo), "study", unit="trials", enabled=progress and bool(todo),
     ) as bar:
 
         def emit(row: dict) -> None:
             writer.write(row)
             counts["failed"] += bool(row.get("error"))
             counts["fell"] += bool(row.get("fell"))
-            bar.set_postfix(failed=counts["failed"], fell=counts["fell"], refresh=False)
-            bar.update(1)
+            counts["done"] += 1
+            bar.update(counts["done"], f"failed {counts['failed']}, fell {counts['fell']}")
             if on_row is not None:
                 on_row(row)
 
@@ -219,6 +219,7 @@ def _run_locked(
         finally:
             if incidents or previous:  # check_settings rewrote study.json without them
                 _record_incidents(out, previous, incidents)
+    write_study_figure(out)
     return StudyRunResult(
         trials_csv=trials_path, n_trials=len(specs), skipped=len(specs) - len(todo),
         ran=len(todo), failed=counts["failed"], fell=counts["fell"],

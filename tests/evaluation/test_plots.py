@@ -12,8 +12,11 @@ import numpy as np
 import pytest
 
 from guide_diagram.evaluation import plots
+from guide_diagram.evaluation.metrics import lateral_deviation
+from guide_diagram.evaluation.plots import plot_run, plot_top_view
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.sim.scenario import load_scenario
+from tests.evaluation.test_trial_figure import _logs, _Run
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DPI = 120
@@ -92,7 +95,7 @@ def test_walk_figure(tmp_path):
 def test_top_view_figure(tmp_path):
     out = tmp_path / "top.png"
     plots.plot_top_view(fake_run(), synthetic_logs(), out)
-    check_png(out, (7, 5))
+    check_png(out, (9, 7.5))  # map above, lateral deviation in cm below
 
 
 def test_missing_log_key_fails(tmp_path):
@@ -104,7 +107,8 @@ def test_missing_log_key_fails(tmp_path):
 
 @pytest.mark.parametrize("name, figures", [
     ("stop-force-ideal", {"top_view.png", "slope_tank.png", "stop_force.png"}),
-    ("slope-tank-ideal", {"top_view.png", "slope_tank.png"}),  # no scripted wrench
+    # no scripted wrench; a user, so the trial summary figure too
+    ("slope-tank-ideal", {"top_view.png", "slope_tank.png", "trial.png"}),
 ])
 def test_plot_run_writes_the_figures_that_apply(tmp_path, name, figures):
     built = fake_run(name)
@@ -126,3 +130,24 @@ def test_plot_run_writes_the_figures_that_apply(tmp_path, name, figures):
     (tmp_path / "direct").mkdir()
     again = plots.plot_run(built, synthetic_logs(), tmp_path / "direct")
     assert {p.name for p in again} == figures
+
+
+def test_lateral_deviation_is_signed():
+    run = _Run("stop-force-ideal")
+    s, d = lateral_deviation(run.path, np.array([[1.0, 0.03], [2.0, -0.01]]))
+    np.testing.assert_allclose(s, [1.0, 2.0])
+    np.testing.assert_allclose(d, [0.03, -0.01])
+
+
+def test_plot_run_writes_the_trial_figure_with_a_user(tmp_path):
+    run = _Run("study-test-4")
+    written = plot_run(run, _logs(run), tmp_path)
+    assert {p.name for p in written} == {"top_view.png", "slope_tank.png", "trial.png"}
+    assert all(p.stat().st_size > 20_000 for p in written)
+
+
+
+def test_top_view_of_a_long_straight_run(tmp_path):
+    run = _Run("slope-tank-ideal")
+    plot_top_view(run, _logs(run), tmp_path / "top.png")
+    assert (tmp_path / "top.png").stat().st_size > 20_000
