@@ -27,22 +27,21 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
 from guide_diagram.config import ObserverParams
-from guide_diagram.momentum_observer import (
-    LEGS,
-    MomentumObserver,
-    _solve_transposed_3x3,
+from guide_diagram.momentum_observer import LEGS, MomentumObserver
+from guide_diagram.observer_math import (
     foot_force_from_torques,
     ground_normal_from_footholds,
     observer_linear_model,
-    observer_step,
+    observer_update,
     planar_wrench_in_heading_frame,
+    solve_transposed_3x3,
     wrench_about_point,
     yaw_of_rotation,
 )
 
 GAIN = 5.0
 DT = 0.001
-PARAMS = ObserverParams(gain=GAIN)
+PARAMS = ObserverParams(gain=GAIN, period=DT)
 HIPS = {"LF": (0.3, 0.1), "RF": (0.3, -0.1), "LH": (-0.3, 0.1), "RH": (-0.3, -0.1)}
 
 
@@ -122,10 +121,10 @@ def test_observer_step_matches_discrete_closed_form():
     w_ext = np.array([10.0, -4.0, 2.0, 0.5, -1.0, 3.0])
     h = np.array([0.0, 0.0, -400.0, 1.0, 0.0, 0.0])
     mu = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
-    rho = mu.copy()  # rho_0^+ = mu_0 (w_0 = 0)
+    rho, w = mu.copy(), np.zeros(6)  # rho_0 = mu_0, w_0 = 0
     for k in range(1, 1500):
         mu = mu + DT * (h + w_ext)  # the step from t_{k-1} to t_k
-        w, rho = observer_step(rho, mu, h, GAIN, DT)
+        w, rho = observer_update(rho, w, mu, h, GAIN, DT)
         np.testing.assert_allclose(w, w_ext * (1.0 - (1.0 - GAIN * DT) ** k), atol=1e-9)
 
 
@@ -140,7 +139,7 @@ def test_foot_force_round_trip():
         np.testing.assert_allclose(foot_force_from_torques(J, tau, tau_g, bias), f, rtol=1e-9)
         # The scalar cofactor solve used in the loop agrees with numpy.
         b = (bias - tau_g - tau).tolist()
-        np.testing.assert_allclose(_solve_transposed_3x3(J.tolist(), b), f, rtol=1e-9)
+        np.testing.assert_allclose(solve_transposed_3x3(J.tolist(), b), f, rtol=1e-9)
         # Without the bias term the bias torques are read as a foot force.
         np.testing.assert_allclose(
             foot_force_from_torques(J, tau, tau_g), f - np.linalg.solve(J.T, bias), rtol=1e-9
@@ -152,7 +151,7 @@ def test_foot_force_bounded_at_singular_jacobian():
     tau = np.array([1.0, 2.0, 3.0])
     f = foot_force_from_torques(J, tau, np.zeros(3))
     assert np.all(np.isfinite(f)) and np.linalg.norm(f) < 1e4
-    assert _solve_transposed_3x3(J.tolist(), (-tau).tolist()) is None
+    assert solve_transposed_3x3(J.tolist(), (-tau).tolist()) is None
     # Batched: a singular and a regular leg together.
     J2 = np.stack([J, np.eye(3)])
     f2 = foot_force_from_torques(J2, np.stack([tau, tau]), np.zeros((2, 3)))
@@ -235,9 +234,9 @@ def test_structure():
     assert obs.GetOutputPort("wrench_com").size() == 6
     assert obs.GetOutputPort("wrench").size() == 3
     ctx = obs.CreateDefaultContext()
-    assert ctx.num_discrete_state_groups() == 6
-    sizes = [ctx.get_discrete_state(i).size() for i in range(6)]
-    assert sizes == [6, 6, 3, 1, plant.num_velocities(), 12]
+    assert ctx.num_discrete_state_groups() == 3
+    sizes = [ctx.get_discrete_state(i).size() for i in range(3)]
+    assert sizes == [6, 3, 1 + 6 + 6 + plant.num_velocities() + 12]
     assert ctx.num_continuous_states() == 0
     assert not obs.HasAnyDirectFeedthrough()
     assert obs.mass == pytest.approx(30.0 + 4 * 3.0)
