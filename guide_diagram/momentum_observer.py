@@ -1,86 +1,54 @@
 """Momentum-based estimator of the external wrench on the robot (paper Sec. IV-D).
 
-The estimator extends the generalized-momentum observer to the centroidal momentum of the
-whole robot (linear momentum and angular momentum about the centre of mass, CoM):
+The generalized-momentum observer applied to the centroidal momentum mu = [m v_G; k_G]
+(angular momentum about the current centre of mass G, so :math:`\\dot \\mu = h + w_{ext}`
+holds without a moving-point term):
 
 .. math::
 
-    \\hat w_{com}(t) = K_o \\Big( \\mu(q, v) - \\mu(0)
-        - \\int_0^t \\big( h(q, \\tau) + \\hat w_{com}(\\sigma) \\big) d\\sigma \\Big),
+    \\hat w_{com}(t) = K_o \\Big( \\mu(t) - \\mu(0) - \\int_0^t (h + \\hat w_{com}) \\Big),
+    \\qquad h = \\begin{bmatrix} m g_W \\\\ 0 \\end{bmatrix} + \\sum_{i \\in \\text{contact}}
+    \\begin{bmatrix} f_i \\\\ (p_{WC_i} - p_{WG}) \\times f_i \\end{bmatrix}.
 
-    h = \\begin{bmatrix} m\\, g_W \\\\ 0 \\end{bmatrix}
-        + \\sum_{i \\in \\text{contact}}
-          \\begin{bmatrix} f_i \\\\ (p_{WF_i} - p_{WG}) \\times f_i \\end{bmatrix},
+The maths (discrete update, leg forces, leg selection, ground normal, output frame) are pure
+functions in :mod:`guide_diagram.observer_math`; this module is the LeafSystem: ports, state,
+the periodic update and the plant queries, on the observer's own plant context.
 
-with :math:`g_W = (0, 0, -9.81)` m/s² the gravity vector in F_W, :math:`p_{WG}` the CoM,
-:math:`p_{WF_i}` the contact point of stance foot i and :math:`f_i` its ground reaction force
-in F_W. The maths are pure functions in :mod:`guide_diagram.observer_math`; this module is
-the LeafSystem (ports, state, the periodic update) and the plant queries.
-
-Why no extra term for the moving CoM: for the angular momentum about a point P moving with
-velocity :math:`v_P`, :math:`\\dot k_P = \\tau_P - v_P \\times m v_G`, which vanishes for P the
-CoM itself; so mu is taken about the *current* CoM every tick (Drake's
-``CalcSpatialMomentumInWorldAboutPoint`` at ``CalcCenterOfMassPositionInWorld``) and
-:math:`\\dot \\mu = h + w_{ext}` is exact, :math:`w_{ext}` the external wrench about the CoM.
-
-Ground reaction forces (after Fink et al. 2020). The rows of
-:math:`M \\dot v + C(q, v) v = \\tau_g(q) + B u + \\sum J^T f` of the three joints of stance
-leg i involve only that foot's force, through the 3×3 block :math:`J_i` of its contact
-point's translational Jacobian: :math:`J_i^T f_i = M_i \\dot v + C_i v - \\tau_{g,i} - \\tau_i`
-with the commanded (saturated) torques :math:`\\tau_i`; solved exactly when
-:math:`|\\det J_i| > 10^{-5}` m³, else by damped least squares (λ = 0.02 m). The leg rows
-of :math:`M \\dot v + C v - \\tau_g` come from one inverse-dynamics pass (RNEA) with the
-floating base's linear acceleration raised by :math:`-g_W` (equivalence principle: exactly
-the gravity forces, without a separate ``CalcGravityGeneralizedForces``).
-
-*Choice of the leg model* (``leg_dynamics``, ``contact_legs``). The paper's quasi-static legs
-(``"gravity"``, ``"stance"``: :math:`J_i^T f_i = -\\tau_{g,i} - \\tau_i` over the schedule's
-stance legs) leave -4.3 N of bias in f_x on the trot at 0.5 m/s and read a 20 N side pull as
-16.6 N: the swing feet touch down a few ms before the schedule says, with an impact that the
-leg's inertia absorbs and the motors never see. The default keeps the full leg rows
-(``"full"``, :math:`\\dot v` the backward difference of the velocities between ticks, as in
-Fink et al. 2020; on hardware the filtered velocity of a state estimator), so a leg in the
-air reconstructs to :math:`f_i \\approx 0`, and ``"fused"`` sums the stance legs plus any
-swing leg pushing on the ground by more than ``contact_force_min`` (10 N) with a regular
-Jacobian. *Joint stops:* a leg with a joint within ``joint_limit_margin`` (0.02 rad) of a
-position limit is left out (the stop carries load the commanded torques do not show; the
-knee reaches its -0.05 rad stop at lift-off, which gave an 80 N spike when counted).
-
-The contact point is ``foot_contact_offset`` from the origin of ``{leg}_FOOT`` against the
-ground normal (the guide dog's frame is at the centre of its foot sphere), whose Jacobian is
-:math:`J_v + r [n]_\\times J_\\omega` of the foot frame's spatial-velocity Jacobian. The normal
-is that of the least-squares plane through the footholds, the foot-frame origins of each
-foot's last stance (kept in the state): proprioception only, as the trot controller. *Why:*
-on the 8.5° slope the contact point sits 4.4 mm downhill of the point below the sphere
-centre; the vertical biased f_x by about -4 N uphill.
+Ground reactions (after Fink et al. 2020): the three rows of stance leg i of the equations
+of motion give :math:`J_i^T f_i = M_i \\dot v + C_i v - \\tau_{g,i} - \\tau_i`, with J_i the
+3×3 block of the contact point's Jacobian, tau_i the commanded (saturated) torques and
+:math:`\\dot v` the backward difference of the velocities between ticks (``"full"``; the
+paper's quasi-static ``"gravity"`` legs left -4.3 N of bias on the trot and read a 20 N side
+pull as 16.6 N, because swing feet touch down before the schedule says). The leg rows of
+:math:`M \\dot v + C v - \\tau_g` come from one RNEA with the floating base accelerated by
+:math:`-g_W` (the equivalence principle: exactly the gravity forces, one call instead of
+two). ``"fused"`` counts the schedule's stance legs plus a swing leg pushing on the ground by
+more than 10 N with a regular Jacobian; a leg within 0.02 rad of a joint stop is left out
+(the stop's load is not in the commanded torques: an 80 N spike at lift-off otherwise). The
+contact point is the foot-sphere radius from ``{leg}_FOOT`` against the normal of the
+least-squares plane through the footholds (the foot origins of each foot's last stance, as
+the trot controller): on the 8.5° ramp the vertical instead biased f_x by -4 N.
 
 *Rate: 400 Hz* (``ObserverParams.period`` = 2.5 ms), the rate of ANYmal's state estimation,
-which the observer reads. Each tick integrates :math:`h + \\hat w` over the plant time
-elapsed since the previous tick (:func:`~guide_diagram.observer_math.elapsed_plant_time`:
-3, 2, 3, 2 ms on the 1 ms plant), so the estimate of a constant wrench stays exact and the
-backward-difference accelerations span the right interval. Measured (trot at 0.5 m/s on flat
-ground, low-passed, 7-10 s; 1 kHz in brackets): bias -0.51 N (-0.54 N), 50 N pull from
-behind 50.40 N (50.41 N), 20 N side pull 19.93 N (19.93 N); chain -3 dB 0.1541 Hz analytic,
-0.1530 Hz simulated (0.1541, 0.1532). K_o dt = 0.0125: -3 dB of the observer alone 0.80 Hz,
-98 % settling ln(50)/K_o = 0.78 s as at 1 kHz (paper Sec. V) within a tick.
+whose output (q, v) is what the observer reads. The plant steps at 1 ms, so ticks are 2 and 3
+plant steps apart: each tick integrates h + w_hat, and differences the velocities, over the
+plant time actually elapsed (:func:`~guide_diagram.observer_math.plant_steps_cycle`), which
+keeps the estimate exact (with the nominal 2.5 ms, internal joint torques read 1-2 N).
+Measured (trot at 0.5 m/s, flat, low-passed, mean over 7-10 s; at 1 kHz in brackets): no
+force -0.44 N (-0.54 N), a 50 N pull from behind 50.21 N (50.41 N), a 20 N side pull 19.90 N
+(19.93 N, truth 19.98 N in the heading frame); chain -3 dB 0.1541 Hz analytic, 0.1533 Hz
+simulated (0.1541, 0.1532). K_o dt = 0.0125: the observer's own -3 dB is 0.801 Hz (0.798).
 
-Orders and frames. ``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first, as the paper
-builds w_hat from "the first two linear components and the last torque component"; Drake's
-SpatialForce is [torque; force]), in F_W, torque about the CoM, N and N·m. ``wrench`` is
-:math:`(f_x, f_y, \\tau_z)` with the torque moved to the origin of F_B (the robot's geometric
-centre of eq. 1), :math:`\\tau_B = \\tau_G + (p_{WG} - p_{WB}) \\times f`, expressed in the
-gravity-aligned heading frame of F_B (yaw only: the admittance maps w_hat back to F_W by the
-yaw alone, so the round trip is exact on slopes too; the slope estimator's heading frame).
+``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first; Drake's SpatialForce is
+[torque; force]) in F_W, N and N·m about the CoM. ``wrench`` is :math:`(f_x, f_y, \\tau_z)`
+with the torque moved to O_B (eq. 1), in the gravity-aligned heading frame of F_B (yaw only,
+so the admittance's yaw-only map back to F_W is exact on slopes). The observer reads only
+q, v, the commanded joint torques and the schedule's stance flags; never contact results or
+the applied handle force.
 
-The observer reads only q, v (the plant state, which a real robot estimates), the commanded
-joint torques and the stance flags of the gait schedule; never contact results or the
-applied handle force.
-
-Cost (``benchmarks/observer_cost.py``, trotting guide dog): about 50 µs per tick, 12 pydrake
-calls (one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg one pose and one
-Jacobian, the base pose) and scalar Python for the legs; 155 µs per tick in the previous
-version. Body, frame and index look-ups are done once in the constructor, the plant context
-is the observer's own, and the non-output state is one vector read and written once a tick.
+Cost (``benchmarks/observer_cost.py``): see the report in the commit history; per tick about
+a dozen pydrake calls (one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg a pose
+and a Jacobian) and scalar Python; the non-output state is one vector read and written once.
 """
 
 from __future__ import annotations
@@ -100,18 +68,18 @@ from pydrake.systems.framework import Context, DiscreteValues, EventStatus, Leaf
 
 from guide_diagram.config import ObserverParams
 from guide_diagram.observer_math import (
+    at_joint_stops,
     centroidal_h,
-    check_gain,
+    check_options,
     counted_legs,
-    elapsed_plant_time,
     foot_force_from_torques,
     ground_normal_from_footholds,
     leg_forces,
     observer_linear_model,
     observer_update,
-    outside_limits,
     planar_wrench_at_base,
     planar_wrench_in_heading_frame,
+    plant_steps_cycle,
     wrench_about_point,
     yaw_of_quaternion,
     yaw_of_rotation,
@@ -151,14 +119,12 @@ class MomentumObserver(LeafSystem):
         - wrench         ((f_x, f_y, tau_z) in the heading frame of F_B, 3: N, N·m at O_B)
         @endsystem
 
-    Discrete at ``period`` (400 Hz default, first tick at t = 0), state groups ``wrench_com``
-    (6), ``wrench`` (3) and the memory [initialized flag (1), rho (6), previous velocity
-    (nv, for the backward difference), footholds (3 per leg, for the ground normal)]; the
-    outputs are state. The first tick sets rho_0 = mu of the state it reads (not an
-    initialization event: a discrete MultibodyPlant with sampled output ports, Drake's
-    default, hands a consumer's update at t_k the state after the step at t_k's
-    torques, while an initialization event sees x_0, which would leave a step of
-    K_o dt m g in the estimate). See the module docstring for the equations and choices.
+    Discrete at ``period`` (400 Hz default, first tick at t = 0); state groups ``wrench_com``
+    (6) and ``wrench`` (3), the outputs, and the memory [initialized (1), rho (6), w_hat (6),
+    previous v (nv), footholds (3 per leg)]. The first tick sets rho_0 = mu of the state it
+    reads (not an initialization event: with sampled output ports, Drake's default, an
+    update at t_k already sees the plant's step at t_k, while an initialization event sees
+    x_0, which would leave a step of K_o dt m g in the estimate).
 
     Args:
         plant: the finalized MultibodyPlant whose state feeds ``state``; the observer keeps
@@ -201,24 +167,14 @@ class MomentumObserver(LeafSystem):
         params = ObserverParams() if params is None else params
         params.validate()
         period = params.period if period is None else period
-        check_gain(np.full(6, float(params.gain)), period)
         if not plant.is_finalized():
             raise ValueError("plant must be finalized")
-        if not np.isfinite(foot_contact_offset) or foot_contact_offset < 0:
-            raise ValueError(f"foot_contact_offset must be >= 0 (got {foot_contact_offset})")
-        if leg_dynamics not in ("gravity", "full"):
-            raise ValueError(f"leg_dynamics must be 'gravity' or 'full' (got {leg_dynamics!r})")
-        if contact_legs not in ("stance", "fused", "all"):
-            raise ValueError(
-                f"contact_legs must be 'stance', 'fused' or 'all' (got {contact_legs!r})"
-            )
-        if not contact_force_min >= 0:
-            raise ValueError(f"contact_force_min must be >= 0 (got {contact_force_min})")
-        if not joint_limit_margin >= 0:
-            raise ValueError(f"joint_limit_margin must be >= 0 (got {joint_limit_margin})")
+        check_options(params.gain, period, foot_contact_offset, leg_dynamics, contact_legs,
+                      contact_force_min, joint_limit_margin)
         self._gain = float(params.gain)
         self._period = float(period)
         self._plant_step = float(plant.time_step())
+        self._sampled = self._plant_step > 0 and plant.has_sampled_output_ports()
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
         self._contact_legs = contact_legs
@@ -248,7 +204,7 @@ class MomentumObserver(LeafSystem):
         self._check_floating_base()
         self._zero_v = np.zeros(self._nv)
         # Steps of the plant between ticks vary when its step does not divide the period.
-        self._uneven_steps = elapsed_plant_time(period, period, self._plant_step) != period
+        self._dt_cycle = plant_steps_cycle(period, self._plant_step, self._sampled)
 
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self._torque_port = self.DeclareVectorInputPort(
@@ -385,7 +341,8 @@ class MomentumObserver(LeafSystem):
         flags = [s > 0.5 for s in np.asarray(stance, float).tolist()[: len(self._legs)]]
         n_W = [float(c) for c in ground_normal]
         x = np.asarray(x, float)
-        mu, h, p_WG, _ = self._momentum_and_h(x, np.asarray(u).tolist(), flags, vdot, n_W)
+        u = np.asarray(u).tolist()
+        mu, h, p_WG, _ = self._momentum_and_h(x, x.tolist(), u, flags, vdot, n_W)
         return np.array(mu), np.array(h), np.array(p_WG)
 
     def _rhs(self, vdot: np.ndarray | None) -> list:
@@ -431,9 +388,9 @@ class MomentumObserver(LeafSystem):
             origins.append([cx, cy, cz])
         return J, points, origins
 
-    def _momentum_and_h(self, x: np.ndarray, u: list, flags: list, vdot, n_W: list):
+    def _momentum_and_h(self, x: np.ndarray, q: list, u: list, flags: list, vdot, n_W: list):
         """mu, h, p_WG (lists) and the foot-frame origins of the legs (None for legs not
-        computed); sets the observer's plant context to x."""
+        computed) at state x (``q`` = x as a list); sets the observer's plant context to x."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         if self._whole_plant:
@@ -451,13 +408,13 @@ class MomentumObserver(LeafSystem):
             return mu, list(self._h_gravity), p_WG, origins
         J, points, leg_origins = self._leg_kinematics(legs, n_W)
         forces, regular = leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), u))
-        q = x.tolist()
+        every = legs is self._all
         counted = counted_legs(
             self._contact_legs,
-            [flags[i] for i in legs],
+            flags if every else [flags[i] for i in legs],
             forces,
             regular,
-            [outside_limits(q, *self._limits[i]) for i in legs],
+            at_joint_stops(q, self._limits if every else [self._limits[i] for i in legs]),
             n_W,
             self._force_min,
         )
@@ -469,8 +426,9 @@ class MomentumObserver(LeafSystem):
     # -- events -----------------------------------------------------------------------
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         x = self._state_port.Eval(context)
+        xl = x.tolist()
         u = self._torque_port.Eval(context).tolist()
-        nl, nv = len(self._legs), self._nv
+        nl, nq, nv = len(self._legs), self._nq, self._nv
         flags = [s > 0.5 for s in self._stance_port.Eval(context).tolist()[:nl]]
         memory = context.get_discrete_state(self._memory_index).get_value()
         m = memory.tolist()  # [initialized, rho (6), w (6), v_prev (nv), footholds (3 nl)]
@@ -480,14 +438,14 @@ class MomentumObserver(LeafSystem):
             self._plant.SetPositionsAndVelocities(self._ctx, x)
             footholds = [f.CalcPoseInWorld(self._ctx).translation().tolist() for f in self._feet]
         else:
-            dt = self._period
-            if self._uneven_steps:  # the plant step does not divide the period
-                dt = elapsed_plant_time(context.get_time(), dt, self._plant_step)
+            # Plant time since the last tick: the period, or the cycle of uneven steps.
+            steps = self._dt_cycle
+            dt = steps[round(context.get_time() / self._period) % len(steps)]
             if self._full_dynamics:
-                vdot = (x[self._nq :] - memory[13 : 13 + nv]) * (1.0 / dt)
+                vdot = (x[nq:] - memory[13 : 13 + nv]) * (1.0 / dt)
             footholds = [m[13 + nv + 3 * i : 16 + nv + 3 * i] for i in range(nl)]
         n_W = ground_normal_from_footholds(footholds)
-        mu, h, p_WG, origins = self._momentum_and_h(x, u, flags, vdot, n_W)
+        mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
             if flags[i] and origins[i] is not None:
                 footholds[i] = origins[i]
@@ -500,12 +458,11 @@ class MomentumObserver(LeafSystem):
             yaw, p_WB = yaw_of_rotation(M), [M[0][3], M[1][3]]
         else:  # [qw qx qy qz px py pz] of the floating base, straight from x
             k = self._base_q
-            yaw, p_WB = yaw_of_quaternion(*x[k : k + 4].tolist()), x[k + 4 : k + 6].tolist()
+            yaw, p_WB = yaw_of_quaternion(*xl[k : k + 4]), xl[k + 4 : k + 6]
         discrete_state.set_value(self._w_index, w)
         discrete_state.set_value(self._wrench_index, planar_wrench_at_base(w, p_WG, p_WB, yaw))
-        v = x[self._nq :].tolist()
         discrete_state.set_value(
-            self._memory_index, [1.0, *rho, *w, *v, *(c for p in footholds for c in p)]
+            self._memory_index, [1.0, *rho, *w, *xl[nq:], *(c for p in footholds for c in p)]
         )
         return EventStatus.Succeeded()
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from fractions import Fraction
 
 import numpy as np
 from pydrake.systems.primitives import LinearSystem
@@ -75,15 +76,19 @@ def step_response(gain: float, period: float, k: int | np.ndarray) -> np.ndarray
     return 1.0 - (1.0 - gain * period) ** np.asarray(k, dtype=float)
 
 
-def elapsed_plant_time(t: float, period: float, plant_step: float) -> float:
-    """Plant time covered between the observer's ticks at t - period and t [s].
+def elapsed_plant_time(
+    t: float, period: float, plant_step: float, sampled_output_ports: bool = True
+) -> float:
+    """Plant time covered by the states an observer ticking every ``period`` reads at
+    t - period and at t [s].
 
     A discrete plant with step h updates at 0, h, 2h, ...; a consumer's update at time t
-    reads the state after the plant updates strictly before t (those at t run
-    simultaneously and read the same pre-update state), i.e. after N(t) = ceil(t/h) steps.
-    When h divides the period (or the plant is continuous, h = 0) this is the period;
-    otherwise (2.5 ms ticks on a 1 ms plant: 3, 2, 3, 2 ms) it alternates, and the
-    integral of h + w_hat must use it for the observer to stay exact.
+    reads the state after N(t) plant steps: those at or before t with sampled output ports
+    (Drake's default: the step at t is already visible at t), N(t) = floor(t/h) + 1, and
+    those strictly before t without, N(t) = ceil(t/h). When h divides the period (or the
+    plant is continuous, h = 0) this is the period; otherwise (2.5 ms ticks on a 1 ms plant:
+    2, 3, 2, 3 ms) it alternates, and the integral of h + w_hat must use it for the
+    observer to stay exact.
     """
     if not plant_step > 0:
         return period
@@ -92,9 +97,32 @@ def elapsed_plant_time(t: float, period: float, plant_step: float) -> float:
         return period
 
     def steps(time: float) -> int:
-        return max(0, math.ceil(time / plant_step - 1e-6))
+        if time < 0:
+            return 0
+        if sampled_output_ports:
+            return math.floor(time / plant_step + 1e-6) + 1
+        return math.ceil(time / plant_step - 1e-6)
 
     return (steps(t) - steps(t - period)) * plant_step
+
+
+def plant_steps_cycle(
+    period: float, plant_step: float, sampled_output_ports: bool = True
+) -> list[float]:
+    """The :func:`elapsed_plant_time` of ticks k = 0, 1, ..., n-1 of the cycle they repeat
+    with (index k mod n): [period] when the plant step divides the period (or is 0), else
+    n the denominator of period / plant_step (2.5 ms on 1 ms: n = 2, [2 ms, 3 ms] with
+    sampled output ports; tick 0 is the first of each cycle of n ticks, k n period = an
+    integer number of plant steps)."""
+    if not plant_step > 0:
+        return [period]
+    n = Fraction(period / plant_step).limit_denominator(1000).denominator
+    if n == 1:
+        return [period]
+    return [
+        elapsed_plant_time(k * period, period, plant_step, sampled_output_ports)
+        for k in range(n, 2 * n)
+    ]
 
 
 def observer_linear_model(gain: float | Sequence[float] = 5.0, period: float = 0.001):
@@ -125,6 +153,29 @@ def check_gain(gain: np.ndarray, period: float) -> None:
         raise ValueError(
             f"gain * period must be < 1 for a monotone discrete response (got {gain * period})"
         )
+
+
+def check_options(
+    gain: float,
+    period: float,
+    foot_contact_offset: float,
+    leg_dynamics: str,
+    contact_legs: str,
+    contact_force_min: float,
+    joint_limit_margin: float,
+) -> None:
+    """Raises ValueError on an invalid MomentumObserver option (see its Args)."""
+    check_gain(np.full(6, float(gain)), period)
+    if not np.isfinite(foot_contact_offset) or foot_contact_offset < 0:
+        raise ValueError(f"foot_contact_offset must be >= 0 (got {foot_contact_offset})")
+    if leg_dynamics not in ("gravity", "full"):
+        raise ValueError(f"leg_dynamics must be 'gravity' or 'full' (got {leg_dynamics!r})")
+    if contact_legs not in ("stance", "fused", "all"):
+        raise ValueError(f"contact_legs must be 'stance', 'fused' or 'all' (got {contact_legs!r})")
+    if not contact_force_min >= 0:
+        raise ValueError(f"contact_force_min must be >= 0 (got {contact_force_min})")
+    if not joint_limit_margin >= 0:
+        raise ValueError(f"joint_limit_margin must be >= 0 (got {joint_limit_margin})")
 
 
 # --------------------------------------------------------------------------------------
@@ -243,14 +294,21 @@ def counted_legs(
     return out
 
 
-def outside_limits(
-    q: Sequence[float], rows: Sequence[int], lower: Sequence[float], upper: Sequence[float]
-) -> bool:
-    """True when q[rows[j]] < lower[j] or > upper[j] for some j (a leg at a joint stop)."""
-    for j, lo, hi in zip(rows, lower, upper, strict=True):
-        if not lo <= q[j] <= hi:
-            return True
-    return False
+def at_joint_stops(
+    q: Sequence[float],
+    limits: Sequence[tuple[Sequence[int], Sequence[float], Sequence[float]]],
+) -> list[bool]:
+    """Per leg (rows, lower, upper): whether some q[rows[j]] < lower[j] or > upper[j]
+    (the leg is at a joint stop, whose torque the commanded torques do not show)."""
+    out = []
+    for rows, lower, upper in limits:
+        stop = False
+        for j, lo, hi in zip(rows, lower, upper, strict=True):
+            if not lo <= q[j] <= hi:
+                stop = True
+                break
+        out.append(stop)
+    return out
 
 
 def centroidal_h(
@@ -370,8 +428,10 @@ def yaw_of_rotation(R_WB: np.ndarray) -> float:
 __all__ = [
     "DAMPING_SQ",
     "SINGULAR_DET",
+    "at_joint_stops",
     "centroidal_h",
     "check_gain",
+    "check_options",
     "counted_legs",
     "elapsed_plant_time",
     "foot_force_from_torques",
@@ -379,9 +439,9 @@ __all__ = [
     "leg_forces",
     "observer_linear_model",
     "observer_update",
-    "outside_limits",
     "planar_wrench_at_base",
     "planar_wrench_in_heading_frame",
+    "plant_steps_cycle",
     "solve_transposed_3x3",
     "step_response",
     "wrench_about_point",

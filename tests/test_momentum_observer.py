@@ -27,15 +27,25 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
 from guide_diagram.config import ObserverParams
+from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.momentum_observer import LEGS, MomentumObserver
 from guide_diagram.observer_math import (
+    at_joint_stops,
+    centroidal_h,
+    counted_legs,
+    elapsed_plant_time,
     foot_force_from_torques,
     ground_normal_from_footholds,
+    leg_forces,
     observer_linear_model,
     observer_update,
+    planar_wrench_at_base,
     planar_wrench_in_heading_frame,
+    plant_steps_cycle,
     solve_transposed_3x3,
+    step_response,
     wrench_about_point,
+    yaw_of_quaternion,
     yaw_of_rotation,
 )
 
@@ -116,16 +126,158 @@ def nominal_state(plant: MultibodyPlant, rng=None) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 
 
-def test_observer_step_matches_discrete_closed_form():
-    """Exact momentum with a constant external wrench w: w_k = w (1 - (1 - K dt)^k)."""
+@pytest.mark.parametrize("period", [0.001, 0.002, 0.0025, 0.004])
+def test_observer_update_matches_discrete_closed_form(period):
+    """Exact momentum with a constant external wrench w, any period:
+    w_k = w (1 - (1 - K dt)^k), within O(K dt) of the continuous w (1 - e^{-K t})."""
     w_ext = np.array([10.0, -4.0, 2.0, 0.5, -1.0, 3.0])
     h = np.array([0.0, 0.0, -400.0, 1.0, 0.0, 0.0])
     mu = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
     rho, w = mu.copy(), np.zeros(6)  # rho_0 = mu_0, w_0 = 0
-    for k in range(1, 1500):
-        mu = mu + DT * (h + w_ext)  # the step from t_{k-1} to t_k
-        w, rho = observer_update(rho, w, mu, h, GAIN, DT)
-        np.testing.assert_allclose(w, w_ext * (1.0 - (1.0 - GAIN * DT) ** k), atol=1e-9)
+    for k in range(1, round(1.5 / period)):
+        mu = mu + period * (h + w_ext)  # the step from t_{k-1} to t_k
+        w, rho = observer_update(rho, w, mu, h, GAIN, period)
+        np.testing.assert_allclose(w, w_ext * step_response(GAIN, period, k), atol=1e-9)
+        continuous = 1.0 - np.exp(-GAIN * k * period)
+        assert abs(step_response(GAIN, period, k) - continuous) < GAIN * period
+    # The 6 gains may differ: each component is its own first-order recursion.
+    gains = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    w, _ = observer_update(np.zeros(6), np.zeros(6), np.ones(6), np.zeros(6), gains, period)
+    np.testing.assert_allclose(w, gains)
+
+
+def test_observer_update_exact_with_uneven_steps():
+    """Steps of 2, 3, 2, 3 ms (2.5 ms ticks on a 1 ms plant): a constant wrench is still
+    read exactly in steady state, with the per-step recursion w_k = w_k-1 + K dt_k (w - w_k-1)."""
+    w_ext = np.array([50.0, -20.0, 0.0, 0.0, 0.0, 5.0])
+    h = np.array([0.0, 0.0, -400.0, 0.0, 0.0, 0.0])
+    cycle = plant_steps_cycle(0.0025, 0.001)
+    mu, rho, w = np.zeros(6), np.zeros(6), np.zeros(6)
+    expected = np.zeros(6)
+    for k in range(1, 2000):
+        dt = cycle[k % len(cycle)]
+        mu = mu + dt * (h + w_ext)
+        w, rho = observer_update(rho, w, mu, h, GAIN, dt)
+        expected = expected + GAIN * dt * (w_ext - expected)
+        np.testing.assert_allclose(w, expected, atol=1e-9)
+    np.testing.assert_allclose(w, w_ext, atol=1e-6)
+
+
+def test_elapsed_plant_time():
+    # Sampled output ports (Drake's default): the step at t is already visible at t.
+    assert plant_steps_cycle(0.0025, 0.001) == pytest.approx([0.003, 0.002])
+    assert [elapsed_plant_time(k * 0.0025, 0.0025, 0.001) for k in (1, 2, 3, 4)] == (
+        pytest.approx([0.002, 0.003, 0.002, 0.003])
+    )
+    # Unsampled: only the steps strictly before t.
+    assert [elapsed_plant_time(k * 0.0025, 0.0025, 0.001, False) for k in (1, 2, 3, 4)] == (
+        pytest.approx([0.003, 0.002, 0.003, 0.002])
+    )
+    # A step that divides the period, or a continuous plant: the period itself.
+    assert plant_steps_cycle(0.002, 0.001) == [0.002]
+    assert plant_steps_cycle(0.001, 0.001) == [0.001]
+    assert plant_steps_cycle(0.0025, 0.0) == [0.0025]
+    # Over a cycle the steps add up to the cycle's duration, for any ratio.
+    for period, step in ((0.0025, 0.001), (0.0015, 0.001), (0.003, 0.002), (0.0007, 0.0005)):
+        cycle = plant_steps_cycle(period, step)
+        assert sum(cycle) == pytest.approx(len(cycle) * period)
+        assert all(round(d / step) * step == pytest.approx(d) for d in cycle)
+
+
+def test_standing_robot_reads_zero():
+    """Feet holding a static robot (forces summing to -m g with no moment about the CoM):
+    h = 0, so mu stays constant and w_hat stays 0."""
+    m = 42.0
+    h_gravity = [0.0, 0.0, -9.81 * m, 0.0, 0.0, 0.0]
+    p_WG = [0.1, -0.05, 0.5]
+    # Four feet symmetric about the CoM's vertical, each carrying a quarter of the weight.
+    points = [[0.1 + dx, -0.05 + dy, 0.0] for dx, dy in ((0.3, 0.2), (0.3, -0.2), (-0.3, 0.2),
+                                                         (-0.3, -0.2))]
+    forces = [[0.0, 0.0, 9.81 * m / 4]] * 4
+    h = centroidal_h(h_gravity, p_WG, points, forces)
+    np.testing.assert_allclose(h, 0.0, atol=1e-12)
+    mu = [0.0] * 6
+    rho, w = list(mu), [0.0] * 6
+    for _ in range(100):
+        w, rho = observer_update(rho, w, mu, h, GAIN, 0.0025)
+    np.testing.assert_allclose(w, 0.0, atol=1e-12)
+    # Legs not counted drop out: the two left feet alone leave half the weight and a roll
+    # moment (p - p_WG) x f = (0, 0.2, -0.5) x (0, 0, F) = (0.2 F, 0, 0) per foot.
+    counted = [True, False, True, False]
+    h2 = centroidal_h(h_gravity, p_WG, points, forces, counted)
+    F = 9.81 * m / 4
+    np.testing.assert_allclose(h2, [0.0, 0.0, -2 * F, 0.4 * F, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(
+        centroidal_h([0.0] * 6, p_WG, points[:2], forces[:2]),
+        wrench_about_point(np.array(p_WG), np.array(points[:2]), np.array(forces[:2])),
+        atol=1e-12,
+    )
+
+
+def test_counted_legs_and_joint_stops():
+    n = (0.0, 0.0, 1.0)
+    forces = [[0.0, 0.0, 50.0], [0.0, 0.0, 50.0], [0.0, 0.0, 5.0], [0.0, 0.0, 50.0]]
+    flags = [True, False, False, False]
+    regular = [True, True, True, False]
+    stops = [False, False, False, False]
+    # fused: stance leg 0; swing leg 1 pushes 50 N > 10 N; leg 2 only 5 N; leg 3 singular.
+    assert counted_legs("fused", flags, forces, regular, stops, n, 10.0) == [
+        True, True, False, False
+    ]
+    assert counted_legs("stance", flags, forces, regular, stops, n, 10.0) == [
+        True, False, False, False
+    ]
+    assert counted_legs("all", flags, forces, regular, stops, n, 10.0) == [True] * 4
+    # A leg at a joint stop never counts, not even in stance.
+    assert counted_legs("all", flags, forces, regular, [True, False, False, False], n, 10.0)[
+        0
+    ] is False
+    q = [0.0, 0.1, -1.0, 0.5, 0.0, -0.04]
+    limits = [([1, 2], [-1.0, -2.0], [1.0, -0.07]), ([3, 5], [-1.0, -2.0], [1.0, -0.07])]
+    assert at_joint_stops(q, limits) == [False, True]
+
+
+def test_leg_forces_regular_and_singular():
+    J_ok = [[0.3, 0.0, 0.1], [0.0, 0.25, 0.0], [0.05, 0.0, -0.3]]
+    f_true = [10.0, -20.0, 150.0]
+    b = (np.array(J_ok).T @ f_true).tolist()
+    J_bad = [[0.0, 0.0, 0.0], [0.0, 0.3, 0.1], [0.2, 0.0, 0.0]]
+    forces, regular = leg_forces([J_ok, J_bad], [b, [1.0, 2.0, 3.0]])
+    assert regular == [True, False]
+    np.testing.assert_allclose(forces[0], f_true, rtol=1e-12)
+    np.testing.assert_allclose(
+        forces[1], foot_force_from_torques(np.array(J_bad), -np.array([1.0, 2.0, 3.0]),
+                                           np.zeros(3)), rtol=1e-12
+    )
+
+
+def test_ground_normal_matches_the_controller_plane_fit():
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        P = rng.uniform(-0.5, 0.5, (4, 3))
+        np.testing.assert_allclose(
+            ground_normal_from_footholds(P), fit_ground_plane(P).normal, atol=1e-12
+        )
+
+
+def test_yaw_of_quaternion_and_planar_wrench_at_base():
+    for rpy in ((0.1, 0.3, -2.0), (-0.4, 0.2, 3.0), (0.0, 0.0, 0.5)):
+        rot = RollPitchYaw(*rpy).ToRotationMatrix()
+        q = rot.ToQuaternion()
+        yaw = yaw_of_rotation(rot.matrix())
+        assert yaw_of_quaternion(q.w(), q.x(), q.y(), q.z()) == pytest.approx(yaw, abs=1e-12)
+        # Any norm: the homogeneous form.
+        assert yaw_of_quaternion(2 * q.w(), 2 * q.x(), 2 * q.y(), 2 * q.z()) == pytest.approx(
+            yaw, abs=1e-12
+        )
+    w = [3.0, -4.0, 10.0, 0.1, 0.2, 0.5]
+    p_WG, p_WB = [1.0, 2.0, 0.5], [0.9, 2.1]
+    tau_B = np.array(w[3:]) + np.cross(np.array(p_WG) - [*p_WB, 0.3], w[:3])
+    np.testing.assert_allclose(
+        planar_wrench_at_base(w, p_WG, p_WB, 0.7),
+        planar_wrench_in_heading_frame(np.array(w[:3]), tau_B, 0.7),
+        atol=1e-12,
+    )
 
 
 def test_foot_force_round_trip():
@@ -332,14 +484,18 @@ class JointPd(LeafSystem):
         output.SetFromVector(u)
 
 
-def _simulate_free_body(F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None, **options):
+def _simulate_free_body(
+    F_W, tau_W, duration, *, stance=(0, 0, 0, 0), u=None, sampled=True, **options
+):
     """The test quadruped in free fall (no ground) with a wrench applied at the base CoM.
 
     The legs are held by a joint PD (plus the constant torques ``u``): internal forces.
-    ``options`` go to the observer (``leg_dynamics``, ``contact_legs``).
+    ``options`` go to the observer (``leg_dynamics``, ``contact_legs``, ``period``);
+    ``sampled``: the plant's output ports are sampled (Drake's default).
     """
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(DT))
+    plant.SetUseSampledOutputPorts(sampled)
     add_test_quadruped(plant)
     plant.Finalize()
     obs = builder.AddSystem(MomentumObserver(plant, PARAMS, foot_contact_offset=0.0, **options))
@@ -421,6 +577,25 @@ def test_free_floating_body_first_order_response():
             rec["wrench"][k], planar_wrench_in_heading_frame(w[:3], tau_B, rec["yaw"][k]),
             atol=1e-9,
         )
+
+
+@pytest.mark.parametrize("sampled", [True, False])
+def test_400_hz_on_a_1_khz_plant_stays_exact(sampled):
+    """Observer at 2.5 ms on the 1 ms plant (ticks 2 and 3 plant steps apart): h + w_hat
+    integrated over the elapsed plant time, so internal joint torques still read zero and a
+    constant wrench follows w_j = w (1 - prod_i (1 - K dt_i))."""
+    period = 0.0025
+    u = np.linspace(-3.0, 3.0, 12)
+    rec = _simulate_free_body(np.zeros(3), np.zeros(3), 0.5, u=u, sampled=sampled,
+                              period=period)
+    np.testing.assert_allclose(rec["w_com"], 0.0, atol=0.02)  # 1-2 N with dt = period
+    F_W = np.array([30.0, -20.0, 10.0])
+    rec = _simulate_free_body(F_W, np.zeros(3), 1.0, sampled=sampled, period=period)
+    cycle = plant_steps_cycle(period, DT, sampled)
+    for t in (0.05, 0.2, 0.5, 1.0):
+        j = round(t / period) - 1  # ticks done after AdvanceTo(t): those before t
+        frac = 1.0 - np.prod([1.0 - GAIN * cycle[i % len(cycle)] for i in range(1, j + 1)])
+        np.testing.assert_allclose(rec["w_com"][round(t / DT), :3], F_W * frac, atol=0.03)
 
 
 @pytest.mark.parametrize(
