@@ -158,7 +158,7 @@ class ObserverParams:
     gain: float = 5.0
     filter_alpha: float = 0.99
     filter_period: float = 0.01
-    period: float = 0.001
+    period: float = 0.0025
 
     def validate(self, prefix: str = "observer") -> None:
         _positive(self.gain, f"{prefix}.gain")
