@@ -5,8 +5,9 @@ its state, joint torques and stance flags (as in the closed loop). Every call of
 observer's periodic update is timed with ``time.perf_counter`` (a wrapper around
 ``MomentumObserver._update``, so Drake's event dispatch and the port evaluations are out
 of the number but the pydrake calls inside the update are in it). Reported: the median,
-mean and 90th percentile per tick [µs], the ticks per simulated second and the observer's
-cost per simulated second [ms], and the whole run's real-time factor.
+mean and 90th percentile per tick [µs] of wall time, the median and mean of the thread's
+CPU time (not inflated by preemption on a busy machine), the ticks per simulated second,
+the observer's cost per simulated second [ms], and the run's real-time factor (wall and CPU).
 
 Usage: ``PYTHONPATH=. .venv/bin/python benchmarks/observer_cost.py [DURATION_S] [PERIOD_S]
 [REPEATS]`` (defaults 4 s, ``ObserverParams().period``, 1; the run with the lowest median is
@@ -36,13 +37,15 @@ def measure(
     duration: float = 4.0, period: float | None = None, observer_class: type = MomentumObserver
 ) -> dict[str, float]:
     """Times every observer update over ``duration`` s of trotting (first 0.5 s excluded)."""
-    samples: list[tuple[float, float]] = []  # (simulated time, wall seconds)
+    samples: list[tuple[float, float, float]] = []  # (simulated time, wall s, CPU s)
     original = observer_class._update
 
     def timed(self, context, discrete_state):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         status = original(self, context, discrete_state)
-        samples.append((context.get_time(), time.perf_counter() - start))
+        samples.append(
+            (context.get_time(), time.perf_counter() - start, time.thread_time() - cpu)
+        )
         return status
 
     observer_class._update = timed  # bound at construction by DeclarePeriodic...Event
@@ -58,13 +61,14 @@ def measure(
         builder.Connect(walker.stance, obs.GetInputPort("stance"))
         simulator = Simulator(builder.Build())
         simulator.Initialize()
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         simulator.AdvanceTo(duration)
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     finally:
         observer_class._update = original
     t = np.array([s[0] for s in samples])
     us = 1e6 * np.array([s[1] for s in samples])[t >= 0.5]
+    cpu_us = 1e6 * np.array([s[2] for s in samples])[t >= 0.5]
     ticks_per_s = 1.0 / obs.period
     return {
         "duration_s": duration,
@@ -73,9 +77,13 @@ def measure(
         "median_us": float(np.median(us)),
         "mean_us": float(us.mean()),
         "p90_us": float(np.percentile(us, 90)),
+        "cpu_median_us": float(np.median(cpu_us)),
+        "cpu_mean_us": float(cpu_us.mean()),
         "ticks_per_sim_s": ticks_per_s,
         "observer_ms_per_sim_s": float(us.mean() * ticks_per_s / 1e3),
+        "observer_cpu_ms_per_sim_s": float(cpu_us.mean() * ticks_per_s / 1e3),
         "rtf_walk_with_observer": duration / wall,
+        "cpu_rtf_walk_with_observer": duration / cpu,
         "load_average_1min": os.getloadavg()[0],
     }
 

@@ -46,9 +46,8 @@ so the admittance's yaw-only map back to F_W is exact on slopes). The observer r
 q, v, the commanded joint torques and the schedule's stance flags; never contact results or
 the applied handle force.
 
-Cost (``benchmarks/observer_cost.py``): see the report in the commit history; per tick about
-a dozen pydrake calls (one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg a pose
-and a Jacobian) and scalar Python; the non-output state is one vector read and written once.
+Cost per tick: one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg a pose and a
+Jacobian, scalar Python for the rest (``benchmarks/observer_cost.py`` times it).
 """
 
 from __future__ import annotations
@@ -66,22 +65,14 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.framework import Context, DiscreteValues, EventStatus, LeafSystem
 
+from guide_diagram import observer_math as om
 from guide_diagram.config import ObserverParams
-from guide_diagram.observer_math import (
-    at_joint_stops,
-    centroidal_h,
-    check_options,
-    counted_legs,
+from guide_diagram.observer_math import (  # noqa: F401 (re-exported)
     foot_force_from_torques,
     ground_normal_from_footholds,
-    leg_forces,
     observer_linear_model,
-    observer_update,
-    planar_wrench_at_base,
     planar_wrench_in_heading_frame,
-    plant_steps_cycle,
     wrench_about_point,
-    yaw_of_quaternion,
     yaw_of_rotation,
 )
 from guide_diagram.robot import FOOT_RADIUS
@@ -127,8 +118,7 @@ class MomentumObserver(LeafSystem):
     x_0, which would leave a step of K_o dt m g in the estimate).
 
     Args:
-        plant: the finalized MultibodyPlant whose state feeds ``state``; the observer keeps
-            its own plant context for kinematics.
+        plant: the finalized MultibodyPlant whose state feeds ``state``.
         params: ``config.ObserverParams``; K_o = ``params.gain`` · I6 [1/s].
         period: update period [s]; None takes ``params.period``.
         base_body: name of the floating base body (F_B).
@@ -141,8 +131,7 @@ class MomentumObserver(LeafSystem):
             (default: stance legs plus swing legs pushing by more than ``contact_force_min``
             along the normal with a regular Jacobian).
         contact_force_min: normal-force threshold of ``"fused"`` [N].
-        joint_limit_margin: a leg with a joint closer than this to a position limit is left
-            out of h [rad]. Joints without limits are never excluded.
+        joint_limit_margin: a leg with a joint closer than this to a limit is left out [rad].
         model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
             default the instance of ``base_body``.
     """
@@ -169,7 +158,7 @@ class MomentumObserver(LeafSystem):
         period = params.period if period is None else period
         if not plant.is_finalized():
             raise ValueError("plant must be finalized")
-        check_options(params.gain, period, foot_contact_offset, leg_dynamics, contact_legs,
+        om.check_options(params.gain, period, foot_contact_offset, leg_dynamics, contact_legs,
                       contact_force_min, joint_limit_margin)
         self._gain = float(params.gain)
         self._period = float(period)
@@ -204,7 +193,7 @@ class MomentumObserver(LeafSystem):
         self._check_floating_base()
         self._zero_v = np.zeros(self._nv)
         # Steps of the plant between ticks vary when its step does not divide the period.
-        self._dt_cycle = plant_steps_cycle(period, self._plant_step, self._sampled)
+        self._dt_cycle = om.plant_steps_cycle(period, self._plant_step, self._sampled)
 
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self._torque_port = self.DeclareVectorInputPort(
@@ -248,10 +237,9 @@ class MomentumObserver(LeafSystem):
             self._v_slice.append(slice(v[0], v[0] + len(v)) if adjacent else np.array(v))
 
     def _check_floating_base(self) -> None:
-        """Shortcuts for a floating base, each checked once at a generic configuration:
-        ``_gravity_shift``, the v̇ offset (linear acceleration -g_W of the base) that makes
-        the RNEA return M v̇ + C v - tau_g; ``_base_q``, the index of the base's
-        [qw qx qy qz px py pz] in q. None (the general pydrake calls) when they do not hold."""
+        """Shortcuts for a floating base, checked once at a generic configuration (None: the
+        general pydrake calls): ``_gravity_shift``, the v̇ offset (base acceleration -g_W) that
+        makes the RNEA return M v̇ + C v - tau_g; ``_base_q``, where [qw qx qy qz p] is in q."""
         plant = self._plant
         self._gravity_shift = self._base_q = None
         if not self._base.is_floating_base_body():
@@ -267,17 +255,15 @@ class MomentumObserver(LeafSystem):
         shift[start : start + 3] = -plant.gravity_field().gravity_vector()
         vd = rng.uniform(-1.0, 1.0, self._nv)
         shifted = plant.CalcInverseDynamics(ctx, vd + shift, self._no_forces)
-        expected = plant.CalcInverseDynamics(
-            ctx, vd, self._no_forces
-        ) - plant.CalcGravityGeneralizedForces(ctx)
-        if np.allclose(shifted, expected, rtol=1e-9, atol=1e-9 * self._mass):
+        tau_g = plant.CalcGravityGeneralizedForces(ctx)
+        if np.allclose(shifted, plant.CalcInverseDynamics(ctx, vd, self._no_forces) - tau_g,
+                       rtol=1e-9, atol=1e-9 * self._mass):
             self._gravity_shift = shift
         k = self._base.floating_positions_start()
         q = plant.GetPositions(ctx)[k : k + 7]
-        R = X_WB.rotation().matrix()
-        if self._base.has_quaternion_dofs() and np.allclose(q[4:], X_WB.translation()):
-            if abs(yaw_of_quaternion(*q[:4]) - yaw_of_rotation(R)) < 1e-12:
-                self._base_q = k
+        yaw_error = om.yaw_of_quaternion(*q[:4]) - om.yaw_of_rotation(X_WB.rotation().matrix())
+        if np.allclose(q[4:], X_WB.translation()) and abs(yaw_error) < 1e-12:
+            self._base_q = k
 
     # -- accessors -------------------------------------------------------------------
     @property
@@ -312,16 +298,13 @@ class MomentumObserver(LeafSystem):
         vdot: np.ndarray | None = None,
         ground_normal: Sequence[float] = _Z_W,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Reconstructed ground reaction forces f_i (n×3, F_W, N) and contact points p_WC_i
-        (n×3, m) of the legs ``legs`` (default all) at state x with actuator torques u
-        (``vdot``, the accelerations of the ``"full"`` leg dynamics, default 0; the contact
-        point is ``foot_contact_offset`` from the foot frame against ``ground_normal``).
-        Sets the observer's own plant context to x."""
+        """Ground reaction forces f_i (n×3, F_W, N) and contact points (n×3, m) of ``legs``
+        (default all) at state x, actuator torques u, accelerations ``vdot`` (default 0)."""
         self._plant.SetPositionsAndVelocities(self._ctx, x)
         legs = list(range(len(self._legs))) if legs is None else [int(i) for i in legs]
         n_W = [float(c) for c in ground_normal]
         J, points, _ = self._leg_kinematics(legs, n_W)
-        forces, _ = leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), np.asarray(u).tolist()))
+        forces, _ = om.leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), np.asarray(u).tolist()))
         return np.array(forces).reshape(-1, 3), np.array(points).reshape(-1, 3)
 
     def calc_momentum_and_h(
@@ -332,12 +315,9 @@ class MomentumObserver(LeafSystem):
         vdot: np.ndarray | None = None,
         ground_normal: Sequence[float] = _Z_W,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x.
-
-        ``u`` are the joint torques in actuator order, ``stance`` the flags (ignored with
-        ``contact_legs="all"``), ``vdot`` the accelerations of the ``"full"`` leg dynamics
-        (default 0), ``ground_normal`` the upward ground normal that places the contact
-        points. Uses (and overwrites) the observer's own plant context."""
+        """Centroidal momentum mu = [m v_G; k_G] (6), h (6) and p_WG (3) at state x, joint
+        torques u (actuator order), stance flags, accelerations ``vdot`` (default 0) and the
+        ground normal that places the contact points."""
         flags = [s > 0.5 for s in np.asarray(stance, float).tolist()[: len(self._legs)]]
         n_W = [float(c) for c in ground_normal]
         x = np.asarray(x, float)
@@ -407,20 +387,20 @@ class MomentumObserver(LeafSystem):
         if not legs:
             return mu, list(self._h_gravity), p_WG, origins
         J, points, leg_origins = self._leg_kinematics(legs, n_W)
-        forces, regular = leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), u))
+        forces, regular = om.leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), u))
         every = legs is self._all
-        counted = counted_legs(
+        counted = om.counted_legs(
             self._contact_legs,
             flags if every else [flags[i] for i in legs],
             forces,
             regular,
-            at_joint_stops(q, self._limits if every else [self._limits[i] for i in legs]),
+            om.at_joint_stops(q, self._limits if every else [self._limits[i] for i in legs]),
             n_W,
             self._force_min,
         )
         for i, origin in zip(legs, leg_origins, strict=True):
             origins[i] = origin
-        h = centroidal_h(self._h_gravity, p_WG, points, forces, counted)
+        h = om.centroidal_h(self._h_gravity, p_WG, points, forces, counted)
         return mu, h, p_WG, origins
 
     # -- events -----------------------------------------------------------------------
@@ -444,7 +424,7 @@ class MomentumObserver(LeafSystem):
             if self._full_dynamics:
                 vdot = (x[nq:] - memory[13 : 13 + nv]) * (1.0 / dt)
             footholds = [m[13 + nv + 3 * i : 16 + nv + 3 * i] for i in range(nl)]
-        n_W = ground_normal_from_footholds(footholds)
+        n_W = om.ground_normal_from_footholds(footholds)
         mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
             if flags[i] and origins[i] is not None:
@@ -452,30 +432,23 @@ class MomentumObserver(LeafSystem):
         if first:
             w, rho = [0.0] * 6, mu  # rho_0 = mu_0, w_0 = 0
         else:
-            w, rho = observer_update(m[1:7], m[7:13], mu, h, self._gain, dt)
+            w, rho = om.observer_update(m[1:7], m[7:13], mu, h, self._gain, dt)
         if self._base_q is None:
             M = self._plant.EvalBodyPoseInWorld(self._ctx, self._base).GetAsMatrix34().tolist()
-            yaw, p_WB = yaw_of_rotation(M), [M[0][3], M[1][3]]
+            yaw, p_WB = om.yaw_of_rotation(M), [M[0][3], M[1][3]]
         else:  # [qw qx qy qz px py pz] of the floating base, straight from x
             k = self._base_q
-            yaw, p_WB = yaw_of_quaternion(*xl[k : k + 4]), xl[k + 4 : k + 6]
+            yaw, p_WB = om.yaw_of_quaternion(*xl[k : k + 4]), xl[k + 4 : k + 6]
         discrete_state.set_value(self._w_index, w)
-        discrete_state.set_value(self._wrench_index, planar_wrench_at_base(w, p_WG, p_WB, yaw))
+        discrete_state.set_value(self._wrench_index, om.planar_wrench_at_base(w, p_WG, p_WB, yaw))
         discrete_state.set_value(
             self._memory_index, [1.0, *rho, *w, *xl[nq:], *(c for p in footholds for c in p)]
         )
         return EventStatus.Succeeded()
 
 
-__all__ = [
-    "LEGS",
-    "LEG_JOINTS",
-    "MomentumObserver",
-    # re-exported from guide_diagram.observer_math
-    "foot_force_from_torques",
-    "ground_normal_from_footholds",
-    "observer_linear_model",
-    "planar_wrench_in_heading_frame",
-    "wrench_about_point",
-    "yaw_of_rotation",
+__all__ = [  # and, re-exported from guide_diagram.observer_math, the pure functions below
+    "LEGS", "LEG_JOINTS", "MomentumObserver", "foot_force_from_torques",
+    "ground_normal_from_footholds", "observer_linear_model", "planar_wrench_in_heading_frame",
+    "wrench_about_point", "yaw_of_rotation",
 ]

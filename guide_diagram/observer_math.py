@@ -2,9 +2,9 @@
 
 :class:`guide_diagram.momentum_observer.MomentumObserver` is the LeafSystem around them; the
 equations and the modelling choices are in that module's docstring. Everything here is plain
-arithmetic on floats, lists and small arrays, so it is tested against closed forms without a
-plant. The per-tick functions work on Python floats and lists (``*_scalar`` and the 3×3
-solve): on 3- and 6-vectors numpy's per-call cost is several times the arithmetic.
+arithmetic on floats, lists and small arrays, tested against closed forms without a plant.
+The per-tick functions take and return Python floats and lists: on 3- and 6-vectors numpy's
+per-call cost is several times the arithmetic.
 
 Discrete observer (period dt_k between ticks k-1 and k; dt_k = the period unless the plant's
 step does not divide it, see :func:`elapsed_plant_time`). With the integral estimate
@@ -109,11 +109,9 @@ def elapsed_plant_time(
 def plant_steps_cycle(
     period: float, plant_step: float, sampled_output_ports: bool = True
 ) -> list[float]:
-    """The :func:`elapsed_plant_time` of ticks k = 0, 1, ..., n-1 of the cycle they repeat
-    with (index k mod n): [period] when the plant step divides the period (or is 0), else
-    n the denominator of period / plant_step (2.5 ms on 1 ms: n = 2, [2 ms, 3 ms] with
-    sampled output ports; tick 0 is the first of each cycle of n ticks, k n period = an
-    integer number of plant steps)."""
+    """:func:`elapsed_plant_time` of tick k as ``cycle[k % n]``, n the denominator of
+    period / plant_step ([period] when the step divides the period or is 0). 2.5 ms on a
+    1 ms plant with sampled ports: [3 ms, 2 ms], ticks 1, 2, 3, 4 cover 2, 3, 2, 3 ms."""
     if not plant_step > 0:
         return [period]
     n = Fraction(period / plant_step).limit_denominator(1000).denominator
@@ -426,25 +424,10 @@ def yaw_of_rotation(R_WB: np.ndarray) -> float:
 
 
 __all__ = [
-    "DAMPING_SQ",
-    "SINGULAR_DET",
-    "at_joint_stops",
-    "centroidal_h",
-    "check_gain",
-    "check_options",
-    "counted_legs",
-    "elapsed_plant_time",
-    "foot_force_from_torques",
-    "ground_normal_from_footholds",
-    "leg_forces",
-    "observer_linear_model",
-    "observer_update",
-    "planar_wrench_at_base",
-    "planar_wrench_in_heading_frame",
-    "plant_steps_cycle",
-    "solve_transposed_3x3",
-    "step_response",
-    "wrench_about_point",
-    "yaw_of_quaternion",
+    "DAMPING_SQ", "SINGULAR_DET", "at_joint_stops", "centroidal_h", "check_gain", "check_options",
+    "counted_legs", "elapsed_plant_time", "foot_force_from_torques",
+    "ground_normal_from_footholds", "leg_forces", "observer_linear_model", "observer_update",
+    "planar_wrench_at_base", "planar_wrench_in_heading_frame", "plant_steps_cycle",
+    "solve_transposed_3x3", "step_response", "wrench_about_point", "yaw_of_quaternion",
     "yaw_of_rotation",
 ]
