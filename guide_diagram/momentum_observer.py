@@ -81,6 +81,7 @@ LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")
 _Z_W = (0.0, 0.0, 1.0)
 _KV = JacobianWrtVariable.kV
+_SUCCEEDED = EventStatus.Succeeded()
 
 
 class MomentumObserver(LeafSystem):
@@ -416,19 +417,23 @@ class MomentumObserver(LeafSystem):
         vdot = None
         if first:  # the robot starts standing: every foot is a foothold
             self._plant.SetPositionsAndVelocities(self._ctx, x)
-            footholds = [f.CalcPoseInWorld(self._ctx).translation().tolist() for f in self._feet]
+            footholds = []
+            for f in self._feet:
+                footholds += f.CalcPoseInWorld(self._ctx).translation().tolist()
         else:
             # Plant time since the last tick: the period, or the cycle of uneven steps.
             steps = self._dt_cycle
-            dt = steps[round(context.get_time() / self._period) % len(steps)]
+            dt = steps[0] if len(steps) == 1 else steps[
+                round(context.get_time() / self._period) % len(steps)
+            ]
             if self._full_dynamics:
                 vdot = (x[nq:] - memory[13 : 13 + nv]) * (1.0 / dt)
-            footholds = [m[13 + nv + 3 * i : 16 + nv + 3 * i] for i in range(nl)]
-        n_W = om.ground_normal_from_footholds(footholds)
+            footholds = m[13 + nv :]
+        n_W = om.ground_normal_flat(footholds)
         mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
             if flags[i] and origins[i] is not None:
-                footholds[i] = origins[i]
+                footholds[3 * i : 3 * i + 3] = origins[i]
         if first:
             w, rho = [0.0] * 6, mu  # rho_0 = mu_0, w_0 = 0
         else:
@@ -441,10 +446,8 @@ class MomentumObserver(LeafSystem):
             yaw, p_WB = om.yaw_of_quaternion(*xl[k : k + 4]), xl[k + 4 : k + 6]
         discrete_state.set_value(self._w_index, w)
         discrete_state.set_value(self._wrench_index, om.planar_wrench_at_base(w, p_WG, p_WB, yaw))
-        discrete_state.set_value(
-            self._memory_index, [1.0, *rho, *w, *xl[nq:], *(c for p in footholds for c in p)]
-        )
-        return EventStatus.Succeeded()
+        discrete_state.set_value(self._memory_index, [1.0] + rho + w + xl[nq:] + footholds)
+        return _SUCCEEDED
 
 
 __all__ = [  # and, re-exported from guide_diagram.observer_math, the pure functions below

@@ -357,17 +357,27 @@ def ground_normal_from_footholds(footholds: np.ndarray | Sequence[Sequence[float
 
     The footholds are the foot-frame origins (sphere centres) of the last stance of each
     foot, so the plane is parallel to the ground the robot stands on. Fewer than three or
-    collinear footholds give z_W.
+    collinear footholds give z_W. :func:`ground_normal_flat` takes them as one flat list.
     """
     rows = footholds.tolist() if isinstance(footholds, np.ndarray) else list(footholds)
-    n = len(rows)
-    if n < 3 or any(len(r) != 3 for r in rows):
+    if any(len(r) != 3 for r in rows):
         return list(_Z_W)
-    x0 = sum(r[0] for r in rows) / n
-    y0 = sum(r[1] for r in rows) / n
+    return ground_normal_flat([c for r in rows for c in r])
+
+
+def ground_normal_flat(flat: Sequence[float]) -> list:
+    """:func:`ground_normal_from_footholds` of footholds given as [x0, y0, z0, x1, ...]."""
+    n = len(flat) // 3
+    if n < 3:
+        return list(_Z_W)
+    x0 = y0 = 0.0
+    for k in range(0, 3 * n, 3):
+        x0 += flat[k]
+        y0 += flat[k + 1]
+    x0, y0 = x0 / n, y0 / n
     sxx = syy = sxy = sxz = syz = 0.0
-    for x, y, z in rows:
-        dx, dy = x - x0, y - y0
+    for k in range(0, 3 * n, 3):
+        dx, dy, z = flat[k] - x0, flat[k + 1] - y0, flat[k + 2]
         sxx += dx * dx
         syy += dy * dy
         sxy += dx * dy
@@ -425,7 +435,7 @@ def yaw_of_rotation(R_WB: np.ndarray) -> float:
 
 __all__ = [
     "DAMPING_SQ", "SINGULAR_DET", "at_joint_stops", "centroidal_h", "check_gain", "check_options",
-    "counted_legs", "elapsed_plant_time", "foot_force_from_torques",
+    "counted_legs", "elapsed_plant_time", "foot_force_from_torques", "ground_normal_flat",
     "ground_normal_from_footholds", "leg_forces", "observer_linear_model", "observer_update",
     "planar_wrench_at_base", "planar_wrench_in_heading_frame", "plant_steps_cycle",
     "solve_transposed_3x3", "step_response", "wrench_about_point", "yaw_of_quaternion",
