@@ -347,7 +347,8 @@ class MomentumObserver(LeafSystem):
         """Contact-point Jacobian blocks (3×3 lists, F_W, w.r.t. each leg's joint speeds),
         contact points and foot-frame origins of ``legs`` (context set)."""
         plant, ctx, world = self._plant, self._ctx, self._world
-        ox, oy, oz = (-self._offset * c for c in n_W)  # contact point from the foot origin
+        r = -self._offset  # the contact point is at r n_W from the foot origin
+        ox, oy, oz = r * n_W[0], r * n_W[1], r * n_W[2]
         J, points, origins = [], [], []
         for i in legs:
             foot = self._feet[i]
