@@ -36,8 +36,10 @@ plant time actually elapsed (:func:`~guide_diagram.observer_math.plant_steps_cyc
 keeps the estimate exact (with the nominal 2.5 ms, internal joint torques read 1-2 N).
 Measured (trot at 0.5 m/s, flat, low-passed, mean over 7-10 s; at 1 kHz in brackets): no
 force -0.44 N (-0.54 N), a 50 N pull from behind 50.21 N (50.41 N), a 20 N side pull 19.90 N
-(19.93 N, truth 19.98 N in the heading frame); chain -3 dB 0.1541 Hz analytic, 0.1533 Hz
+(19.93 N, truth 19.98 N in the heading frame); uphill on the 8.5° ramp -0.51 N, 50.34 N,
+19.90 N; standing 0.00 N, 49.77 N, 19.90 N; chain -3 dB 0.1541 Hz analytic, 0.1533 Hz
 simulated (0.1541, 0.1532). K_o dt = 0.0125: the observer's own -3 dB is 0.801 Hz (0.798).
+500 Hz, in phase with the trot controller, read -0.73 N and 50.56 N; 250 Hz -0.72 N.
 
 ``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first; Drake's SpatialForce is
 [torque; force]) in F_W, N and N·m about the CoM. ``wrench`` is :math:`(f_x, f_y, \\tau_z)`
@@ -47,7 +49,9 @@ q, v, the commanded joint torques and the schedule's stance flags; never contact
 the applied handle force.
 
 Cost per tick: one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg a pose and a
-Jacobian, scalar Python for the rest (``benchmarks/observer_cost.py`` times it).
+Jacobian, scalar Python for the rest. ``benchmarks/observer_cost.py`` (trot; the previous
+version alternated in the same process, 2 shared cores under load): 155 µs median per tick
+at 400 Hz (previous version 165-170 µs at 1 kHz), 66 ms per simulated second (180 ms).
 """
 
 from __future__ import annotations
