@@ -164,7 +164,7 @@ class MomentumObserver(LeafSystem):
         if not plant.is_finalized():
             raise ValueError("plant must be finalized")
         om.check_options(params.gain, period, foot_contact_offset, leg_dynamics, contact_legs,
-                      contact_force_min, joint_limit_margin)
+                         contact_force_min, joint_limit_margin)
         self._gain = float(params.gain)
         self._period = float(period)
         self._plant_step = float(plant.time_step())

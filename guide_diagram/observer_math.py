@@ -51,18 +51,11 @@ def observer_update(
     dt: float,
 ) -> tuple[list[float], list[float]]:
     """One tick k: :math:`\\rho_k = \\rho_{k-1} + dt (h_k + \\hat w_{k-1})`,
-    :math:`\\hat w_k = K_o (\\mu_k - \\rho_k)`.
+    :math:`\\hat w_k = K_o (\\mu_k - \\rho_k)`; returns (w_hat_k, rho_k) as 6-lists.
 
-    Args:
-        rho_prev: rho_{k-1} (6), the integral estimate of the momentum [N·s; N·m·s].
-        w_prev: w_hat_{k-1} (6), the previous estimate [N; N·m].
-        mu: mu_k (6), the measured centroidal momentum, same order as rho.
-        h: h_k (6), gravity + ground reactions over the step that led to mu_k [N; N·m].
-        gain: K_o, a scalar or the 6 diagonal entries [1/s].
-        dt: the time between ticks k-1 and k [s].
-
-    Returns:
-        (w_hat_k, rho_k) as lists of 6 floats.
+    rho (integral estimate) and mu (measured centroidal momentum) in N·s, N·m·s; h (gravity
+    + ground reactions over the step that led to mu_k) and w_hat in N, N·m; K_o ``gain``
+    scalar or 6 diagonal entries [1/s]; dt the plant time between ticks k-1 and k [s].
     """
     rho = [r + dt * (a + b) for r, a, b in zip(rho_prev, h, w_prev, strict=True)]
     if isinstance(gain, float | int):
@@ -82,13 +75,11 @@ def elapsed_plant_time(
     """Plant time covered by the states an observer ticking every ``period`` reads at
     t - period and at t [s].
 
-    A discrete plant with step h updates at 0, h, 2h, ...; a consumer's update at time t
-    reads the state after N(t) plant steps: those at or before t with sampled output ports
-    (Drake's default: the step at t is already visible at t), N(t) = floor(t/h) + 1, and
-    those strictly before t without, N(t) = ceil(t/h). When h divides the period (or the
-    plant is continuous, h = 0) this is the period; otherwise (2.5 ms ticks on a 1 ms plant:
-    2, 3, 2, 3 ms) it alternates, and the integral of h + w_hat must use it for the
-    observer to stay exact.
+    A consumer's update at t reads the state after N(t) steps of a plant of step h: those
+    at or before t with sampled output ports (Drake's default), N = floor(t/h) + 1, those
+    strictly before t without, N = ceil(t/h). The period when h divides it (or h = 0); else
+    it alternates (2.5 ms ticks on a 1 ms plant: 2, 3, 2, 3 ms), and integrating h + w_hat
+    over it keeps the observer exact.
     """
     if not plant_step > 0:
         return period
@@ -214,19 +205,11 @@ def foot_force_from_torques(
     Solves :math:`J^T f = b = C v - \\tau_g - \\tau` (C v omitted when ``bias_leg`` is None),
     exactly when :math:`|\\det J| > 10^{-5}` m³, else by damped least squares
     :math:`f = (J J^T + \\lambda^2 I)^{-1} J b`, :math:`\\lambda = 0.02` m, which keeps the
-    force bounded (about :math:`|b| / 2\\lambda`). Batched: every argument may carry a
-    leading leg axis (n×3×3 and n×3).
-
-    Args:
-        J_leg: 3×3 translational Jacobian of the foot contact point in F_W with respect to
-            the leg's three joint speeds [m/rad].
-        tau_leg: applied joint torques of the leg (3) [N·m].
-        tau_g_leg: generalized gravity forces of the leg's joints (3), Drake's sign
-            (right-hand side of the equations of motion) [N·m].
-        bias_leg: optional C(q, v) v (or M v̇ + C v) of the leg's joints (3) [N·m].
-
-    Returns:
-        f (3, or n×3), the force the ground exerts on the foot, in F_W [N].
+    force bounded (about :math:`|b| / 2\\lambda`). ``J_leg``: the 3×3 translational Jacobian
+    of the contact point in F_W w.r.t. the leg's joint speeds [m/rad]; ``tau_leg`` the applied
+    joint torques, ``tau_g_leg`` the generalized gravity forces (Drake's sign), ``bias_leg``
+    C v (or M v̇ + C v) [N·m]. Batched: a leading leg axis on every argument (n×3×3, n×3).
+    Returns f (3 or n×3), the force of the ground on the foot in F_W [N].
     """
     J = np.asarray(J_leg, dtype=float)
     b = -np.asarray(tau_leg, dtype=float) - tau_g_leg
