@@ -49,9 +49,10 @@ q, v, the commanded joint torques and the schedule's stance flags; never contact
 the applied handle force.
 
 Cost per tick: one SetPositionsAndVelocities, CoM, momentum, one RNEA, per leg a pose and a
-Jacobian, scalar Python for the rest. ``benchmarks/observer_cost.py`` (trot; the previous
-version alternated in the same process, 2 shared cores under load): 155 µs median per tick
-at 400 Hz (previous version 165-170 µs at 1 kHz), 66 ms per simulated second (180 ms).
+Jacobian, scalar Python for the rest. ``benchmarks/observer_cost.py`` (trot, alternating
+with the previous version in one process on 2 busy shared cores): 150-190 µs CPU per tick
+at 400 Hz, 130-160 µs at 1 kHz (previous version 165-185 µs at 1 kHz); per simulated
+second 66-90 ms against 180-215 ms, 2.4-2.8 times cheaper.
 """
 
 from __future__ import annotations
