@@ -281,7 +281,10 @@ def linearized_summary(params: ObserverParams | None = None) -> dict[str, float]
 
     return {
         "linearized_observer_dc_gain": float(np.abs(obs_fn(np.array([1e-6]))[0])),
-        "linearized_observer_bandwidth_hz": minus_3db_frequency(obs_fn, f_high=400.0),
+        # Searched below the observer's Nyquist frequency (200 Hz at 400 Hz).
+        "linearized_observer_bandwidth_hz": minus_3db_frequency(
+            obs_fn, f_high=min(400.0, 0.45 / params.period)
+        ),
         "linearized_observer_settling_98_s": discrete_step_settling_time(obs),
         "linearized_filter_bandwidth_hz": minus_3db_frequency(lp_fn, f_high=49.0),
         "linearized_chain_bandwidth_hz": minus_3db_frequency(

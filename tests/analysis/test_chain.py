@@ -42,9 +42,9 @@ def test_filter_and_chain_bandwidths():
     assert abs(complex(chain.chain_response(cb, PARAMS))) == pytest.approx(1 / math.sqrt(2),
                                                                          rel=1e-9)
     assert 0.9 * fb < cb < fb
-    # The 1 kHz recursion of the observer: -3 dB a quarter percent above K_o / 2 pi.
+    # The discrete recursion of the observer: -3 dB about K_o dt / 2 above K_o / 2 pi.
     assert s["observer_discrete_bandwidth_hz"] / s["observer_bandwidth_hz"] - 1 == (
-        pytest.approx(0.0025, abs=5e-4)
+        pytest.approx(PARAMS.gain * PARAMS.period / 2, rel=0.2)
     )
     # tau of the low-pass: -T / ln(alpha) = 0.995 s.
     assert s["filter_time_constant_s"] == pytest.approx(-0.01 / math.log(0.99), rel=1e-12)

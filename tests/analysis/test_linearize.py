@@ -60,15 +60,15 @@ def test_linearised_low_pass_is_the_paper_filter():
 
 def test_linearised_observer_on_a_free_body_is_the_first_order_recursion():
     obs = linearize.linearized_observer(PARAMS)
-    assert obs.time_period() == pytest.approx(0.001)
+    assert obs.time_period() == pytest.approx(PARAMS.period)
     f = np.array([0.05, 0.3, 0.8, 3.0, 20.0])
     h = linearize.discrete_frequency_response(obs, f)
     # The observer's own discrete model (x+ = (1 - K dt) x + K dt w): same gain, and the
     # free-body plant adds exactly one tick of delay (the observer reads x_k at tick k).
-    model = observer_linear_model(5.0, 0.001)
+    model = observer_linear_model(5.0, PARAMS.period)
     ref = linearize.discrete_frequency_response(model, f)
     np.testing.assert_allclose(np.abs(h), np.abs(ref), rtol=1e-6)
-    z = np.exp(2j * np.pi * f * 0.001)
+    z = np.exp(2j * np.pi * f * PARAMS.period)
     np.testing.assert_allclose(h, ref / z, rtol=1e-6, atol=1e-9)
 
 

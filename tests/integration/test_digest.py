@@ -31,8 +31,9 @@ def log_digest(logs: dict[str, np.ndarray]) -> str:
 CASES = {
     # The paper's stopping test on the ideal base (15 s).
     ("stop-force-ideal", None): "6b66a1947e3425670fd132143c34cdce2b0bdf0e0439246acd7bb604f527741a",
-    # The walking robot with observer, camera and user: the first 3 s of study test 2.
-    ("study-test-2", 3.0): "da4beff92f98af5a7a50e01c0c2a376475a7b61e7658bed0aa1e5c886a254e9c",
+    # The walking robot with observer, camera and user: the first 3 s of study test 2
+    # (re-recorded when the observer moved from 1 kHz to 400 Hz).
+    ("study-test-2", 3.0): "b14d28801143867f2d336a16c4abfb2312822ca7f9202120fb2fb74aa675bc6e",
 }
 
 
