@@ -29,7 +29,8 @@ from pydrake.systems.framework import (
     InputPort,
     OutputPort,
 )
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from guide_diagram import robot
 from guide_diagram.handle_force import HandleForce
@@ -219,6 +220,7 @@ def simulate_walk(
     handle_force_W: Sequence[float] | None = None,
     params: TrotParams | None = None,
     time_step: float = 1e-3,
+    command_steps: Sequence[tuple[float, Sequence[float]]] = (),
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Walks with a constant velocity command and returns (logs, summary).
 
@@ -230,6 +232,9 @@ def simulate_walk(
         handle_force_W: constant force (N, F_W) at the handle grip from t = 0, or None.
         params: trot controller parameters.
         time_step: plant period (s).
+        command_steps: (t_k, u_k) pairs, t_k increasing and > 0: the command is ``command``
+            before t_1 and u_k from t_k on (a piecewise-constant command for step
+            responses). The summary's means are over the whole settled run.
 
     Returns:
         logs at 100 Hz: ``t``, ``p_B``, ``v_B``, ``u`` (N x 3), ``z_B``, ``height`` (above
@@ -245,7 +250,17 @@ def simulate_walk(
         raise ValueError(f"command must be (v_x, v_y, w_z), got {command}")
     builder = DiagramBuilder()
     walking = add_walking_robot(builder, terrain, params, time_step, start_pose)
-    source = builder.AddNamedSystem("command", ConstantVectorSource(command))
+    if command_steps:
+        times = [0.0] + [float(t) for t, _ in command_steps] + [max(duration, 0.0) + 1.0]
+        values = [command] + [np.asarray(u, float) for _, u in command_steps]
+        if any(u.shape != (3,) for u in values) or np.any(np.diff(times) <= 0):
+            raise ValueError("command_steps must be (t, (v_x, v_y, w_z)), t increasing > 0")
+        values.append(values[-1])
+        schedule = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values))
+        source = builder.AddNamedSystem("command", TrajectorySource(schedule))
+    else:
+        schedule = None
+        source = builder.AddNamedSystem("command", ConstantVectorSource(command))
     builder.Connect(source.get_output_port(), walking.velocity_command)
     if handle_force_W is not None:
         force = builder.AddNamedSystem(
@@ -268,7 +283,10 @@ def simulate_walk(
     logs: dict[str, Any] = planar_logs(
         log.sample_times(), log.data(), walking.plant.num_positions()
     )
-    logs["u"] = np.tile(command, (len(logs["t"]), 1))
+    if schedule is None:
+        logs["u"] = np.tile(command, (len(logs["t"]), 1))
+    else:
+        logs["u"] = np.array([schedule.value(t).ravel() for t in logs["t"]])
     # ground truth, for the logs only: height of the base above the terrain under it
     p_B = logs["p_B"]
     logs["height"] = logs["z_B"] - _ground_height_array(terrain, p_B[:, 0], p_B[:, 1])
