@@ -126,7 +126,7 @@ class TrotParams:
     base_height: float = NOMINAL_BASE_HEIGHT
     kp_height: float = 300.0
     kd_height: float = 35.0
-    kv_xy: float = 4.0
+    kv_xy: float = 8.0
     ki_xy: float = 2.0
     v_int_max: float = 0.6
     kp_roll_pitch: float = 300.0
@@ -138,11 +138,19 @@ class TrotParams:
     mu: float = 0.5
     f_min: float = 5.0
     wrench_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
+    line_weight: float = 1.0
+    tilt_budget: float = 0.0
+    tip_fraction: float = 0.0
+    accel_max: float = 3.0
+    ff_tip: float = 1.0
+    lean_kv: float = 0.0
+    lean_ff: float = 0.0
+    lip_neutral: bool = True
     swing_height: float = 0.08
     swing_kp: float = 700.0
     swing_kd: float = 20.0
     touchdown_depth: float = 0.01
-    raibert_kv: float = 0.1
+    raibert_kv: float = 0.17
     force_lean: float = 1.0
     max_step: float = 0.2
     stance_width: float = abs(P_B_HFE[0, 1]) + KNEE_OUTBOARD
@@ -239,8 +247,9 @@ class TrotMemory:
     was_stance: np.ndarray
     yaw_des: float
     v_int: np.ndarray
+    v_ref: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
-    SIZE = 31
+    SIZE = 33
 
     def to_vector(self) -> np.ndarray:
         return np.concatenate(
@@ -250,6 +259,7 @@ class TrotMemory:
                 self.was_stance.astype(float),
                 [self.yaw_des],
                 self.v_int,
+                self.v_ref,
             ]
         )
 
@@ -262,6 +272,7 @@ class TrotMemory:
             was_stance=x[24:28] > 0.5,
             yaw_des=float(x[28]),
             v_int=x[29:31],
+            v_ref=x[31:33],
         )
 
     @staticmethod
@@ -272,6 +283,12 @@ class TrotMemory:
             was_stance=np.asarray(stance, bool).copy(),
             yaw_des=ks.yaw,
             v_int=np.zeros(2),
+            v_ref=np.array(
+                [
+                    math.cos(ks.yaw) * ks.v_WB[0] + math.sin(ks.yaw) * ks.v_WB[1],
+                    -math.sin(ks.yaw) * ks.v_WB[0] + math.cos(ks.yaw) * ks.v_WB[1],
+                ]
+            ),
         )
 
 
@@ -329,6 +346,17 @@ def trot_step(
     plane = fit_ground_plane(footholds)
     # --- command in F_W (plain floats: these are 2-vectors)
     vx, vy, wz = (float(c) for c in command)
+    afx = afy = 0.0
+    if params.accel_max > 0.0:
+        # rate-limited reference: |dv_ref/dt| <= accel_max, fed forward as an acceleration
+        rx, ry = float(memory.v_ref[0]), float(memory.v_ref[1])
+        ex, ey = vx - rx, vy - ry
+        n_e = math.hypot(ex, ey)
+        step = params.accel_max * dt
+        if n_e > step:
+            ex, ey = ex * step / n_e, ey * step / n_e
+        vx, vy = rx + ex, ry + ey
+        afx, afy = ex / dt, ey / dt
     yaw = ks.yaw
     c, s = math.cos(yaw), math.sin(yaw)
     x_B, y_B, z_B = ks.p_WB.tolist()
@@ -353,8 +381,9 @@ def trot_step(
     zdot_d = gx * vdx + gy * vdy
     # --- desired body wrench about the CoM (F_W)
     ki, kv = params.ki_xy, params.kv_xy
-    ax = kv * (vdx - vbx) + ki * (c * i0 - s * i1) - wz * vdy
-    ay = kv * (vdy - vby) + ki * (s * i0 + c * i1) + wz * vdx
+    awx, awy = c * afx - s * afy, s * afx + c * afy
+    ax = kv * (vdx - vbx) + ki * (c * i0 - s * i1) - wz * vdy + awx
+    ay = kv * (vdy - vby) + ki * (s * i0 + c * i1) + wz * vdx + awy
     az = params.kp_height * (z_d - z_B) + params.kd_height * (zdot_d - vbz)
     m = body.mass
     force = np.array([m * ax, m * ay, m * (az + GRAVITY)])
@@ -367,6 +396,26 @@ def trot_step(
     moment = R @ (body.I_B @ (R.T @ (kp * e_R + kd * w_err)))
     v_xy = ks.v_WB[:2]
     v_int = np.array([i0, i1])
+    lw = params.line_weight
+    if params.tilt_budget > 0.0:
+        lw += (1.0 - lw) * min(1.0, math.hypot(e_R[0], e_R[1]) / params.tilt_budget)
+    legs = np.flatnonzero(stance)
+    if params.tip_fraction > 0.0 and legs.size == 2:
+        r1 = ks.p_WC[legs[0]] - ks.p_WCcm
+        d = ks.p_WC[legs[1]] - ks.p_WC[legs[0]]
+        d = d / math.sqrt(float(d @ d))
+        fvx = m * (kv * (vdx - vbx) - wz * vdy)
+        fvy = m * (kv * (vdy - vby) + wz * vdx)
+        # moment of the velocity-loop force about the support line: r1 x (fvx, fvy, 0)
+        tip = d[0] * (-r1[2] * fvy) + d[1] * (r1[2] * fvx) + d[2] * (r1[0] * fvy - r1[1] * fvx)
+        moment = moment + (params.tip_fraction * tip) * d
+    if params.ff_tip > 0.0 and legs.size == 2 and (afx or afy):
+        r1 = ks.p_WC[legs[0]] - ks.p_WCcm
+        d = ks.p_WC[legs[1]] - ks.p_WC[legs[0]]
+        d = d / math.sqrt(float(d @ d))
+        fvx, fvy = m * awx, m * awy
+        tip = d[0] * (-r1[2] * fvy) + d[1] * (r1[2] * fvx) + d[2] * (r1[0] * fvy - r1[1] * fvx)
+        moment = moment + (params.ff_tip * tip) * d
     # --- stance forces
     f = distribute_wrench(
         ks.p_WC - ks.p_WCcm,
@@ -376,6 +425,7 @@ def trot_step(
         mu=params.mu,
         weights=np.asarray(params.wrench_weights, float),
         f_min=params.f_min,
+        line_weight=lw,
     )
     # --- joint torques: tau = -J_C^T F - tau_g, F the force a leg pushes the ground back with
     F_leg = f.copy()
@@ -385,7 +435,13 @@ def trot_step(
         # lean against the horizontal body force: centre of pressure behind the CoM by
         # h F_xy / F_z
         h_com = ks.p_WCcm[2] - plane.height(ks.p_WCcm[0], ks.p_WCcm[1])
-        lean = -params.force_lean * h_com / max(force[2], 0.2 * m * GRAVITY) * force[:2]
+        t_neutral = gait.stance_duration
+        if params.lip_neutral:
+            omega = math.sqrt(GRAVITY / max(h_com, 0.1))
+            t_neutral = 2.0 * math.tanh(0.5 * omega * t_neutral) / omega
+        f_lean = force[:2] - (1.0 - params.lean_kv) * m * kv * np.array([vdx - vbx, vdy - vby])
+        f_lean -= (1.0 - params.lean_ff) * m * np.array([awx, awy])
+        lean = -params.force_lean * h_com / max(force[2], 0.2 * m * GRAVITY) * f_lean
         p_f = raibert_foothold(
             ks.p_WB,
             yaw,
@@ -394,7 +450,7 @@ def trot_step(
             v_des,
             wz,
             (1.0 - progress[swing]) * T_sw,
-            gait.stance_duration,
+            t_neutral,
             params.raibert_kv,
             params.max_step,
             lean,
@@ -411,7 +467,7 @@ def trot_step(
             params.swing_kp * (p_d - ks.p_WC[swing]) + params.swing_kd * (v_d - ks.v_WC[swing])
         )
     tau = -np.einsum("kij,ki->kj", ks.J_C, F_leg).ravel() - ks.tau_g
-    new_memory = TrotMemory(footholds, liftoff, stance.copy(), yaw_des, v_int)
+    new_memory = TrotMemory(footholds, liftoff, stance.copy(), yaw_des, v_int, np.array([vx, vy]))
     return tau, new_memory, f
 
 
