@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 from guide_diagram.config import (
-    AdmittanceParams,
     Arc,
     HumanEvent,
     HumanParams,
@@ -38,11 +37,6 @@ STOP_TIME = 20.0
 STOP_DURATION = 3.0
 #: Upper bound of a trial; a run ends earlier, once the path is completed.
 TRIAL_DURATION = 90.0
-#: K_P of eq. 4 for the trials. The paper's 5 I3 assumes ANYmal's velocity tracking; with
-#: our trot controller (velocity lag about 0.25 s plus in-stride sway) the K_P = 5 loop
-#: goes unstable sideways (measured: stop-force fell at 14 s), K_P = 2 is stable. With the
-#: ideal base p_B = p_C exactly, so K_P has no effect there.
-TRIAL_KP = [2.0, 2.0, 2.0]
 
 
 def study_path(level: int) -> tuple[PathConfig, list[float]]:
@@ -80,7 +74,6 @@ def study_scenario(test: int, locomotion: str = "trot") -> Scenario:
         duration=TRIAL_DURATION,
         start_pose=start,
         path=path,
-        admittance=AdmittanceParams(kp=list(TRIAL_KP)),
         stiffness_policy=POLICY_OF_LEVEL[t.stiffness],
         damping_policy=POLICY_OF_LEVEL[t.damping],
         terrain=TerrainParams(layout="playground"),
@@ -109,8 +102,6 @@ def scenario_yaml(test: int) -> str:
         f"locomotion: {sc.locomotion}",
         f"duration: {sc.duration}",
         f"start_pose: {_fmt(sc.start_pose)}",
-        "# K_P = 2 (not the paper's 5): see TRIAL_KP in guide_diagram/study_scenarios.py.",
-        f"admittance: {{kp: {_fmt(sc.admittance.kp)}}}",
         "terrain: {layout: playground}",
         "path:",
         f"  speed: {sc.path.speed}",

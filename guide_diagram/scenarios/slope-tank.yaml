@@ -5,9 +5,6 @@
 # The momentum observer estimates the pull; the depth camera on the robot sees the slopes.
 name: slope-tank
 locomotion: trot
-# K_P = 2 (not the paper's 5): with our trot controller the K_P = 5 loop goes unstable
-# sideways (measured: stop-force fell at 14 s); see README, design choices.
-admittance: {kp: [2.0, 2.0, 2.0]}
 duration: 200.0
 start_pose: [0.0, 0.0, 0.0]
 terrain: {layout: playground}

@@ -3,9 +3,6 @@
 # the loop. The force acts at the handle grip, along -x of the heading frame.
 name: stop-force
 locomotion: trot
-# K_P = 2 (not the paper's 5): with our trot controller the K_P = 5 loop goes unstable
-# sideways (measured: stop-force fell at 14 s); see README, design choices.
-admittance: {kp: [2.0, 2.0, 2.0]}
 duration: 30.0
 terrain: {layout: flat}
 path:

@@ -4,8 +4,6 @@ name: study-test-8
 locomotion: trot
 duration: 90.0
 start_pose: [0, 0, 0]
-# K_P = 2 (not the paper's 5): see TRIAL_KP in guide_diagram/study_scenarios.py.
-admittance: {kp: [2, 2, 2]}
 terrain: {layout: playground}
 path:
   speed: 0.5
