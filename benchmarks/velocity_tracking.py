@@ -23,10 +23,12 @@ with :math:`\bar v_k` the measured mean over the stride (0.5 s) before the step 
 measured level the step starts from) and :math:`u^\pm` the command after and before,
 and the ensemble mean :math:`\bar y(\tau) = \frac18 \sum_k y_k(\tau)` cancels the phase-
 locked ripple's harmonics up to the 7th of 1/T (the phases are uniform over the period).
-Reported: the time :math:`\bar y` first reaches 0.63 (linear interpolation between the 100
-Hz log samples), the overshoot :math:`\max_\tau \bar y - 1` (0 if none) over the 1.2 s after
-the step, and the same for the up-steps' and down-steps' ensembles alone (4 phases each,
-which still cancel the first 3 harmonics).
+Reported: the time :math:`\bar y` first reaches 0.63 (``rise_63_s``) and the time from which
+it stays above 0.63 for the rest of the window (``rise_63_stay_s``, the stricter number: a
+fast partial rise that sags back below 0.63 does not count; both by linear interpolation
+between the 100 Hz log samples), the overshoot :math:`\max_\tau \bar y - 1` (0 if none) over
+the 1.2 s after the step, and the same for the up-steps' and down-steps' ensembles alone (4
+phases each, which still cancel the first 3 harmonics).
 
 **Speed errors at 0.5 m/s.** Stride-averaged speed (the mean of the heading-frame forward
 speed over a whole number of gait periods) on flat ground (t in [3, 15) s), on the
@@ -64,19 +66,31 @@ WINDOW = (-0.25, 1.2)
 SPEED = 0.5
 
 
-def _rise_and_overshoot(tau: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+def _crossing(ta: np.ndarray, ya: np.ndarray, k: int) -> float:
+    """Time ya crosses 0.63 between samples k - 1 and k (linear interpolation)."""
+    if k == 0:
+        return float(ta[0])
+    return float(ta[k - 1] + (0.63 - ya[k - 1]) / (ya[k] - ya[k - 1]) * (ta[k] - ta[k - 1]))
+
+
+def _rise_and_overshoot(tau: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """(first time y >= 0.63, time from which y stays >= 0.63, overshoot max(y) - 1)."""
     after = tau >= 0.0
     ta, ya = tau[after], y[after]
-    above = np.flatnonzero(ya >= 0.63)
-    if above.size == 0:
-        rise = math.inf
+    above = ya >= 0.63
+    if not above.any():
+        return math.inf, math.inf, max(0.0, float(np.max(ya)) - 1.0)
+    first = _crossing(ta, ya, int(np.argmax(above)))
+    below = np.flatnonzero(~above)
+    if below.size and below[-1] == ya.size - 1:
+        stay = math.inf
     else:
-        k = int(above[0])
-        if k == 0:
-            rise = float(ta[0])
-        else:
-            rise = float(ta[k - 1] + (0.63 - ya[k - 1]) / (ya[k] - ya[k - 1]) * (ta[k] - ta[k - 1]))
-    return rise, max(0.0, float(np.max(ya)) - 1.0)
+        stay = (
+            first
+            if below.size == 0 or below[-1] < np.argmax(above)
+            else _crossing(ta, ya, int(below[-1]) + 1)
+        )
+    return first, stay, max(0.0, float(np.max(ya)) - 1.0)
 
 
 def step_response(axis: str, params: TrotParams | None = None) -> dict[str, Any]:
@@ -102,21 +116,24 @@ def step_response(axis: str, params: TrotParams | None = None) -> dict[str, Any]
         ys.append((v[i + n0 : i + n1 + 1] - np.mean(pre)) / (u_after - u_before))
     ys = np.array(ys)
     mean = ys.mean(axis=0)
-    rise, overshoot = _rise_and_overshoot(tau, mean)
-    rise_up, over_up = _rise_and_overshoot(tau, ys[0::2].mean(axis=0))
-    rise_down, over_down = _rise_and_overshoot(tau, ys[1::2].mean(axis=0))
+    rise, stay, overshoot = _rise_and_overshoot(tau, mean)
+    rise_up, stay_up, over_up = _rise_and_overshoot(tau, ys[0::2].mean(axis=0))
+    rise_down, stay_down, over_down = _rise_and_overshoot(tau, ys[1::2].mean(axis=0))
     single = [_rise_and_overshoot(tau, y) for y in ys]
     return {
         "axis": axis,
         "delta": delta,
         "fell": bool(summary["fell"]),
         "rise_63_s": rise,
+        "rise_63_stay_s": stay,
         "overshoot": overshoot,
         "rise_63_up_s": rise_up,
+        "rise_63_stay_up_s": stay_up,
         "overshoot_up": over_up,
         "rise_63_down_s": rise_down,
+        "rise_63_stay_down_s": stay_down,
         "overshoot_down": over_down,
-        "rise_63_single_s": [r for r, _ in single],
+        "rise_63_single_s": [r[0] for r in single],
         "final_level": float(np.mean(mean[tau > 0.7])),
         "tau": tau.tolist(),
         "y_mean": mean.tolist(),
@@ -191,8 +208,12 @@ def plot(results: dict[str, Any], path: str) -> None:
         ax.plot(tau, r["y_mean"], "k", lw=2, label="phase ensemble")
         ax.axhline(0.63, color="C1", ls="--", lw=0.8)
         ax.axhline(1.2, color="C3", ls=":", lw=0.8)
-        ax.axvline(r["rise_63_s"], color="C1", lw=0.8)
-        ax.set_title(f"{axis} step: t63 = {r['rise_63_s']:.3f} s, overshoot {r['overshoot']:.0%}")
+        ax.axvline(r["rise_63_stay_s"], color="C1", lw=0.8)
+        ax.set_title(
+            f"{axis}: t63 {r['rise_63_s']:.3f} s (stays above from {r['rise_63_stay_s']:.3f} s),"
+            f" overshoot {r['overshoot']:.0%}",
+            fontsize=9,
+        )
         ax.set_xlabel("time after step (s)")
         ax.set_ylabel("normalised response")
     for ax, part in zip(axes[1], ("slopes", "pulls"), strict=False):

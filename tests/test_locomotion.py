@@ -356,7 +356,7 @@ def test_locomotion_controller_ports():
 def test_rotation_zyx_matches_drake():
     from pydrake.math import RollPitchYaw
 
-    from guide_diagram.locomotion.controller import _rot_zyx
+    from guide_diagram.locomotion.trot_step import _rot_zyx
 
     for yaw, pitch, roll in [(0.3, -0.2, 0.1), (-2.0, 0.5, -0.4)]:
         np.testing.assert_allclose(

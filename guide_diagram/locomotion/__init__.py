@@ -1,8 +1,9 @@
 """Trot locomotion for the guide dog: gait clock, stance and swing control, saturation.
 
 Modules (one system per file, the maths in pure functions):
-:mod:`.gait` (``TrotGaitScheduler``), :mod:`.controller` (``TrotController``, ``trot_step``),
-:mod:`.locomotion_controller` (the ``LocomotionController`` diagram), and the pure helpers
+:mod:`.gait` (``TrotGaitScheduler``), :mod:`.controller` (``TrotController``),
+:mod:`.locomotion_controller` (the ``LocomotionController`` diagram), the pure controller
+tick :mod:`.trot_step` with its gains :mod:`.trot_params`, and the pure helpers
 :mod:`.force_distribution`, :mod:`.swing`, :mod:`.ground`, :mod:`.kinematics`.
 """
 

@@ -120,7 +120,6 @@ def distribute_wrench(
     weights: np.ndarray = DEFAULT_WEIGHTS,
     f_min: float = 5.0,
     regularization: float = 1e-4,
-    line_weight: float = 1.0,
 ) -> np.ndarray:
     """Ground reaction forces (4 x 3, F_W, N) of the feet realising ``wrench`` about the CoM.
 
@@ -133,10 +132,6 @@ def distribute_wrench(
         weights: diagonal of S, the weights of the wrench rows.
         f_min: least normal force of a stance foot (N), >= 0.
         regularization: lambda, the weight of the edge forces' squared norm.
-        line_weight: with exactly two stance feet, the factor ``l`` on the weight of the
-            moment component along the line ``d`` through them (the moment rows become
-            ``S_M (I - (1 - l) d d^T)``): that component is fixed by the total force
-            (module docstring), so ``l < 1`` lets the requested force win over it.
     """
     r = np.asarray(r, float)
     stance = np.asarray(stance, bool)
@@ -164,12 +159,6 @@ def distribute_wrench(
     rhs = np.empty(6 + n_beta)
     rhs[:6] = S * (np.asarray(wrench, float) - (M[:6] @ np.full(n_beta, beta_min)))
     M[:6] *= S[:, None]
-    if legs.size == 2 and line_weight != 1.0:
-        d = R[1] - R[0]
-        d = d / math.sqrt(float(d @ d))
-        P = np.eye(3) - (1.0 - line_weight) * np.outer(d, d)
-        M[3:6] = P @ M[3:6]
-        rhs[3:6] = P @ rhs[3:6]
     sqrt_reg = math.sqrt(regularization)
     np.fill_diagonal(M[6:], sqrt_reg)
     rhs[6:] = -sqrt_reg * beta_min

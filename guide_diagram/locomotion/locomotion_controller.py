@@ -7,7 +7,7 @@
                        └───────────────────┘   (same clock, same params)
     state ───────────────────────────────► ┌────────────────┐ tau  ┌────────────┐
     velocity_command ─────────────────────►│ TrotController ├─────►│ Saturation ├─► joint_torques
-                                           │ (500 Hz)       │      │ (+-80 N m) │
+                                           │ (400 Hz)       │      │ (+-80 N m) │
                                            └────────────────┘      └────────────┘
 
 The controller evaluates the gait clock itself (the pure functions of :mod:`.gait`, at its

@@ -8,14 +8,31 @@ correction proportional to the velocity error,
 
 .. math::
 
-    p_f = p_{hip}(t_{td}) + \frac{T_{st}}{2} v + k_v (v - v_d),
+    p_f = p_{hip}(t_{td}) + \frac{T_n}{2} v + k_v (v - v_d),
     \qquad
     p_{hip}(t_{td}) = p_B + v_d\, t_{rem} + R_z(\psi + \omega_d t_{rem})\, r_{hip},
 
 (plus an optional offset, see below) with :math:`v` the measured and :math:`v_d` the
 commanded horizontal base velocity, both in F_W, :math:`t_{rem}` the swing time left,
 :math:`r_{hip}` the nominal foot position under the hip in F_B and :math:`\omega_d` the
-commanded yaw rate. The step is limited to
+commanded yaw rate. The two gains come from the linear inverted pendulum (LIP) of the stance,
+:math:`\ddot x = \omega^2 x`, :math:`\omega = \sqrt{g / h}` (x the CoM relative to the
+foothold line, h the CoM height): a stance of duration :math:`T_{st}` started at
+:math:`x_0` with velocity :math:`v_0` ends with
+:math:`v(T_{st}) = \omega \sinh(\omega T_{st})\, x_0 + \cosh(\omega T_{st})\, v_0`.
+The orbit is symmetric (:math:`x(T_{st}) = -x_0`, :math:`v(T_{st}) = v_0`) for
+:math:`x_0 = -\tfrac{T_n}{2} v_0` with the *neutral time*
+(:func:`lip_neutral_time`)
+
+.. math::
+
+    T_n = \frac{2}{\omega} \tanh\frac{\omega T_{st}}{2}
+    \quad (\to T_{st} \text{ for } \omega T_{st} \to 0:\ \text{Raibert's } T_{st}/2),
+
+and with :math:`x_0 = -\tfrac{T_n}{2} v_0 - k_v (v_0 - v_d)` the stance ends exactly at
+:math:`v_d` for the *deadbeat gain* (:func:`lip_deadbeat_gain`)
+:math:`k_v = 1 / (\omega \sinh(\omega T_{st}))` (using
+:math:`\tanh(a/2) \sinh a = \cosh a - 1`). The step is limited to
 ``max_step`` from the hip. The controller adds the offset
 :math:`-\frac{h}{F_z} F_{xy}` for a sustained horizontal body force :math:`F_{xy}` (a pull on
 the handle): the support line then passes behind the CoM by the lever that balances the
@@ -39,6 +56,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+
+def lip_neutral_time(stance_duration: float, com_height: float, g: float = 9.81) -> float:
+    """T_n = 2 tanh(omega T_st / 2) / omega, omega = sqrt(g / h) (s): twice the lead of the
+    neutral foothold per unit speed (module docstring)."""
+    omega = math.sqrt(g / com_height)
+    return 2.0 * math.tanh(0.5 * omega * stance_duration) / omega
+
+
+def lip_deadbeat_gain(stance_duration: float, com_height: float, g: float = 9.81) -> float:
+    """k_v = 1 / (omega sinh(omega T_st)) (s): the foothold gain that cancels a velocity
+    error in one stance of the linear inverted pendulum (module docstring)."""
+    omega = math.sqrt(g / com_height)
+    return 1.0 / (omega * math.sinh(omega * stance_duration))
 
 
 def raibert_foothold(
@@ -67,7 +98,7 @@ def raibert_foothold(
         v_des_W: commanded horizontal base velocity in F_W (m/s).
         yaw_rate_des: commanded yaw rate (rad/s).
         t_remaining: swing time left (s), one per leg.
-        stance_duration: T_st (s).
+        stance_duration: T_n (s), the neutral time (Raibert: the stance duration T_st).
         k_v: velocity feedback gain (s).
         max_step: largest distance of the foothold from the predicted hip (m).
         offset: extra horizontal offset (m, F_W) added to the step before the limit (the

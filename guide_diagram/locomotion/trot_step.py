@@ -1,0 +1,309 @@
+r"""One tick of the trot controller as a pure function: :func:`trot_step`.
+
+No Drake system here (the discrete system is
+:class:`~guide_diagram.locomotion.controller.TrotController`); the function is tested
+without a Context.
+
+**Velocity reference.** The commanded planar velocity :math:`u_{xy}` (heading frame, yaw of
+F_B only) is followed by a reference whose acceleration is bounded by :math:`a_{max}`
+(:func:`rate_limited_reference`),
+
+.. math::
+
+    v_{r,k} = v_{r,k-1} + \operatorname{sat}_{a_{max} \Delta t}(u_{xy} - v_{r,k-1}),
+    \qquad a_r = (v_{r,k} - v_{r,k-1}) / \Delta t ,
+
+and :math:`a_r` is fed forward in the stance force: a step of the command is followed
+at :math:`a_{max}` without waiting for the velocity error to build up (a 0.2 m/s step
+takes 67 ms at 3 m/s^2), and the feedback acts on :math:`v_r - v`, which stays small.
+
+**Stance legs** (body-wrench PD plus gravity compensation). In F_W, with
+:math:`v_d = R_z(\psi)\, v_r` and the commanded yaw rate :math:`\omega_z`:
+
+.. math::
+
+    F = m \begin{bmatrix}
+        R_z(\psi) a_r + k_v (v_d - v_{xy}) + k_i R_z(\psi) \textstyle\int (v_r - v_H)\,dt
+            + \omega_z e_z \times v_d \\
+        k_{p,z} (z_d - z) + k_{d,z} (\dot z_d - \dot z) + g
+    \end{bmatrix},
+    \qquad
+    \tau = I_W \left( K_{p,R}\, e_R + K_{d,R} (\omega_d - \omega) \right),
+
+with the height target :math:`z_d` = estimated ground under the base + ``base_height``,
+:math:`\dot z_d = \nabla h \cdot v_d`, the orientation target
+:math:`R_d = R_z(\psi_d) R_y(\theta_d) R_x(\phi_d)` whose yaw :math:`\psi_d` integrates
+:math:`\omega_z` (held within ``yaw_error_max`` of the yaw) and whose pitch and roll follow
+the estimated ground by the fraction ``pitch_follow``, and
+:math:`e_R = \tfrac12 (R_d R^T - R R_d^T)^\vee`. The wrench is distributed over the stance
+feet inside friction pyramids (:mod:`.force_distribution`) and mapped to the joints by
+:math:`\tau_{leg} = -J_{C}^T f - \tau_{g}` (:math:`J_C` the leg's block of the foot-point
+Jacobian, :math:`\tau_g` the gravity generalised forces of the leg joints).
+
+A trot pair cannot make a moment about the line through its two feet other than the one
+its total force makes (:mod:`.force_distribution`): the horizontal force across that line
+is set by where the CoM is relative to the line (the inverted pendulum), not by the
+request. So only the velocity error along the line is corrected within a stance; across
+it the velocity is steered by the footholds.
+
+**Swing legs.** The foothold of :mod:`.swing` with the inverted pendulum's neutral time
+:math:`T_n` and (by default) deadbeat gain, both for the current CoM height
+:math:`h` above the estimated ground, plus the lean :math:`-h F_s / F_z` against the
+*sustained* part of the horizontal force,
+:math:`F_s = m (k_i R_z(\psi) \int (v_r - v_H)\,dt + \omega_z e_z \times v_d)` (the
+integral, which carries a steady pull on the handle, and the centripetal force of a turn;
+the transient feedback and feedforward terms are left to the stance and to the velocity
+feedback of the foothold). The swing trajectory (:mod:`.swing`) is tracked by a Cartesian
+PD, :math:`\tau_{leg} = J_C^T (K_p (p_d - p) + K_d (v_d - v)) - \tau_g`.
+
+**Slopes.** The feet find the ground through the leg state alone: the plane through the
+last stance contact points (:mod:`.ground`) sets the height target, the swing targets (a
+little below the estimated ground, so that a late touchdown still presses in) and the
+friction pyramids' normal. The body follows half of the estimated inclination
+(``pitch_follow = 0.5``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from guide_diagram.locomotion.force_distribution import distribute_wrench
+from guide_diagram.locomotion.ground import fit_ground_plane
+from guide_diagram.locomotion.kinematics import KinematicState
+from guide_diagram.locomotion.swing import (
+    lip_deadbeat_gain,
+    lip_neutral_time,
+    raibert_foothold,
+    swing_trajectory,
+)
+from guide_diagram.locomotion.trot_params import GRAVITY, BodyModel, TrotParams
+
+
+@dataclass
+class TrotMemory:
+    """The controller's discrete state besides the torques (F_W, m, rad).
+
+    Attributes:
+        footholds: 4 x 3 last contact point of each foot while in stance.
+        liftoff: 4 x 3 lift-off point of each foot's current (or last) swing.
+        was_stance: 4 stance flags of the previous tick.
+        yaw_des: yaw target (rad).
+        v_int: integral of the horizontal velocity error in the heading frame (m).
+        v_ref: velocity reference (v_x, v_y) in the heading frame (m/s).
+    """
+
+    footholds: np.ndarray
+    liftoff: np.ndarray
+    was_stance: np.ndarray
+    yaw_des: float
+    v_int: np.ndarray
+    v_ref: np.ndarray
+
+    SIZE = 33
+
+    def to_vector(self) -> np.ndarray:
+        return np.concatenate(
+            [
+                self.footholds.ravel(),
+                self.liftoff.ravel(),
+                self.was_stance.astype(float),
+                [self.yaw_des],
+                self.v_int,
+                self.v_ref,
+            ]
+        )
+
+    @staticmethod
+    def from_vector(x: np.ndarray) -> TrotMemory:
+        x = np.array(x)  # one copy; the fields are views of it
+        return TrotMemory(
+            footholds=x[0:12].reshape(4, 3),
+            liftoff=x[12:24].reshape(4, 3),
+            was_stance=x[24:28] > 0.5,
+            yaw_des=float(x[28]),
+            v_int=x[29:31],
+            v_ref=x[31:33],
+        )
+
+    @staticmethod
+    def initial(ks: KinematicState, stance: np.ndarray) -> TrotMemory:
+        """Footholds at the feet, yaw target at the yaw, reference at the measured velocity."""
+        c, s = math.cos(ks.yaw), math.sin(ks.yaw)
+        vx, vy = float(ks.v_WB[0]), float(ks.v_WB[1])
+        return TrotMemory(
+            footholds=ks.p_WC.copy(),
+            liftoff=ks.p_WC.copy(),
+            was_stance=np.asarray(stance, bool).copy(),
+            yaw_des=ks.yaw,
+            v_int=np.zeros(2),
+            v_ref=np.array([c * vx + s * vy, -s * vx + c * vy]),
+        )
+
+
+def rate_limited_reference(
+    v_ref: tuple[float, float], u: tuple[float, float], accel_max: float, dt: float
+) -> tuple[float, float, float, float]:
+    """One step of the reference v_r towards u with |dv_r/dt| <= accel_max (module docstring).
+
+    Returns:
+        (v_r,x, v_r,y, a_r,x, a_r,y): the new reference and its acceleration over the step;
+        with ``accel_max`` = 0 the reference is ``u`` and the acceleration 0.
+    """
+    if accel_max <= 0.0:
+        return u[0], u[1], 0.0, 0.0
+    ex, ey = u[0] - v_ref[0], u[1] - v_ref[1]
+    n = math.hypot(ex, ey)
+    step = accel_max * dt
+    if n > step:
+        ex, ey = ex * step / n, ey * step / n
+    return v_ref[0] + ex, v_ref[1] + ey, ex / dt, ey / dt
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _rot_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
+    """R_z(yaw) R_y(pitch) R_x(roll)."""
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(roll), math.sin(roll)
+    return np.array(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
+
+
+def trot_step(
+    ks: KinematicState,
+    command: np.ndarray,
+    stance: np.ndarray,
+    progress: np.ndarray,
+    memory: TrotMemory,
+    params: TrotParams,
+    body: BodyModel,
+) -> tuple[np.ndarray, TrotMemory, np.ndarray]:
+    """One controller tick (the maths of the module docstring).
+
+    Args:
+        ks: measured kinematic state.
+        command: (v_x, v_y, w_z), heading frame (m/s, rad/s).
+        stance: 4 stance flags of the schedule.
+        progress: 4 stance or swing progress values in [0, 1).
+        memory: the previous tick's memory.
+        params: gains.
+        body: mass, inertia and nominal footholds.
+
+    Returns:
+        (12 joint torques in N m, order JOINT_NAMES, unsaturated; the new memory; the 4 x 3
+        ground reaction forces requested from the stance feet, F_W, N).
+    """
+    dt = params.period
+    stance = np.asarray(stance, bool)
+    gait = params.gait
+    # --- footholds and lift-off points from the leg state and the schedule
+    footholds = memory.footholds.copy()
+    liftoff = memory.liftoff.copy()
+    footholds[stance] = ks.p_WC[stance]
+    lifted = memory.was_stance & ~stance
+    liftoff[lifted] = ks.p_WC[lifted]
+    plane = fit_ground_plane(footholds)
+    # --- velocity reference (heading frame; plain floats: these are 2-vectors)
+    ux, uy, wz = (float(c) for c in command)
+    vx, vy, arx, ary = rate_limited_reference(
+        (float(memory.v_ref[0]), float(memory.v_ref[1])), (ux, uy), params.accel_max, dt
+    )
+    yaw = ks.yaw
+    c, s = math.cos(yaw), math.sin(yaw)
+    x_B, y_B, z_B = ks.p_WB.tolist()
+    vbx, vby, vbz = ks.v_WB.tolist()
+    vdx, vdy = c * vx - s * vy, s * vx + c * vy
+    v_des = np.array([vdx, vdy])
+    # integral of the velocity error in the heading frame, bounded
+    i0 = float(memory.v_int[0]) + (vx - (c * vbx + s * vby)) * dt
+    i1 = float(memory.v_int[1]) + (vy - (-s * vbx + c * vby)) * dt
+    n_int = math.hypot(i0, i1)
+    if n_int > params.v_int_max:
+        i0, i1 = i0 * params.v_int_max / n_int, i1 * params.v_int_max / n_int
+    yaw_err = _wrap(memory.yaw_des + wz * dt - yaw)
+    yaw_err = min(max(yaw_err, -params.yaw_error_max), params.yaw_error_max)
+    yaw_des = yaw + yaw_err
+    # --- targets from the estimated ground
+    gx, gy = plane.b, plane.c
+    pitch_d = -params.pitch_follow * math.atan(c * gx + s * gy)
+    roll_d = params.pitch_follow * math.atan(-s * gx + c * gy)
+    R_d = _rot_zyx(yaw_des, pitch_d, roll_d)
+    z_d = plane.height(x_B, y_B) + params.base_height
+    zdot_d = gx * vdx + gy * vdy
+    # --- desired body wrench about the CoM (F_W): sustained part (integral, centripetal)
+    # plus the transient part (feedforward of the reference, velocity feedback)
+    ki, kv = params.ki_xy, params.kv_xy
+    sx = ki * (c * i0 - s * i1) - wz * vdy
+    sy = ki * (s * i0 + c * i1) + wz * vdx
+    ax = sx + kv * (vdx - vbx) + (c * arx - s * ary)
+    ay = sy + kv * (vdy - vby) + (s * arx + c * ary)
+    az = params.kp_height * (z_d - z_B) + params.kd_height * (zdot_d - vbz)
+    m = body.mass
+    force = np.array([m * ax, m * ay, m * (az + GRAVITY)])
+    R = ks.R_WB
+    E = R_d @ R.T
+    e_R = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    w_err = np.array([0.0, 0.0, wz]) - ks.w_WB
+    kp = np.array([params.kp_roll_pitch, params.kp_roll_pitch, params.kp_yaw])
+    kd = np.array([params.kd_roll_pitch, params.kd_roll_pitch, params.kd_yaw])
+    moment = R @ (body.I_B @ (R.T @ (kp * e_R + kd * w_err)))
+    # --- stance forces
+    f = distribute_wrench(
+        ks.p_WC - ks.p_WCcm,
+        stance,
+        np.concatenate([force, moment]),
+        normal=plane.normal,
+        mu=params.mu,
+        weights=np.asarray(params.wrench_weights, float),
+        f_min=params.f_min,
+    )
+    # --- joint torques: tau = -J_C^T F - tau_g, F the force a leg pushes the ground back with
+    F_leg = f.copy()
+    swing = np.flatnonzero(~stance)
+    if swing.size:
+        T_sw, T_st = gait.swing_duration, gait.stance_duration
+        h_com = max(ks.p_WCcm[2] - plane.height(ks.p_WCcm[0], ks.p_WCcm[1]), 0.1)
+        k_fb = lip_deadbeat_gain(T_st, h_com) if params.raibert_kv is None else params.raibert_kv
+        lean = (-params.force_lean * h_com / max(force[2], 0.2 * m * GRAVITY) * m) * np.array(
+            [sx, sy]
+        )
+        p_f = raibert_foothold(
+            ks.p_WB,
+            yaw,
+            body.r_hip_B[swing],
+            ks.v_WB[:2],
+            v_des,
+            wz,
+            (1.0 - progress[swing]) * T_sw,
+            lip_neutral_time(T_st, h_com),
+            k_fb,
+            params.max_step,
+            lean,
+        )
+        z_f = plane.height(p_f[:, 0], p_f[:, 1]) - params.touchdown_depth
+        p_d, v_d = swing_trajectory(
+            liftoff[swing],
+            np.column_stack([p_f, z_f]),
+            progress[swing],
+            T_sw,
+            params.swing_height,
+        )
+        F_leg[swing] = -(
+            params.swing_kp * (p_d - ks.p_WC[swing]) + params.swing_kd * (v_d - ks.v_WC[swing])
+        )
+    tau = -np.einsum("kij,ki->kj", ks.J_C, F_leg).ravel() - ks.tau_g
+    new_memory = TrotMemory(
+        footholds, liftoff, stance.copy(), yaw_des, np.array([i0, i1]), np.array([vx, vy])
+    )
+    return tau, new_memory, f
