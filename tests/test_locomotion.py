@@ -31,7 +31,14 @@ from guide_diagram.locomotion.gait import (
 from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.locomotion.kinematics import RobotKinematics, rotation_from_quaternion
 from guide_diagram.locomotion.locomotion_controller import LocomotionController
-from guide_diagram.locomotion.swing import raibert_foothold, swing_trajectory
+from guide_diagram.locomotion.swing import (
+    lip_deadbeat_gain,
+    lip_neutral_time,
+    raibert_foothold,
+    swing_target,
+    swing_trajectory,
+)
+from guide_diagram.locomotion.trot_step import rate_limited_reference
 
 # ----------------------------------------------------------------------------- gait
 
@@ -137,6 +144,67 @@ def test_swing_trajectory_ends_apex_and_velocity():
 
 
 # ----------------------------------------------------------------------------- ground
+
+
+def _lip_end_state(x0: float, v0: float, omega: float, T: float) -> tuple[float, float]:
+    """Closed form of the inverted pendulum x'' = omega^2 x after T."""
+    ch, sh = math.cosh(omega * T), math.sinh(omega * T)
+    return x0 * ch + v0 / omega * sh, x0 * omega * sh + v0 * ch
+
+
+def test_lip_neutral_time_gives_a_symmetric_stance():
+    h, T = 0.5, 0.25
+    omega = math.sqrt(9.81 / h)
+    v0 = 0.4
+    x0 = -0.5 * lip_neutral_time(T, h) * v0  # CoM behind the foothold by T_n v / 2
+    x1, v1 = _lip_end_state(x0, v0, omega, T)
+    assert x1 == pytest.approx(-x0, rel=1e-12)
+    assert v1 == pytest.approx(v0, rel=1e-12)
+    # Raibert's T_st in the limit of a short stance (or a tall pendulum)
+    assert lip_neutral_time(1e-3, h) == pytest.approx(1e-3, rel=1e-5)
+    assert lip_neutral_time(T, h) < T
+
+
+@pytest.mark.parametrize("v0, v_d", [(0.3, 0.5), (0.5, 0.0), (-0.2, 0.1)])
+def test_lip_deadbeat_gain_reaches_the_target_in_one_stance(v0, v_d):
+    h, T = 0.55, 0.25
+    omega = math.sqrt(9.81 / h)
+    k = lip_deadbeat_gain(T, h)
+    x0 = -(0.5 * lip_neutral_time(T, h) * v0 + k * (v0 - v_d))
+    _, v1 = _lip_end_state(x0, v0, omega, T)
+    assert v1 == pytest.approx(v_d, abs=1e-12)
+    assert k == pytest.approx(1.0 / (omega * math.sinh(omega * T)))
+
+
+def test_swing_target_equals_the_vectorised_trajectory():
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        p0, pf = rng.normal(size=3), rng.normal(size=3)
+        s = float(rng.uniform(-0.1, 1.1))
+        p, v = swing_trajectory(p0, pf, s, 0.25, 0.08)
+        np.testing.assert_allclose(
+            swing_target(tuple(p0), tuple(pf), s, 0.25, 0.08), np.concatenate([p, v]), atol=1e-14
+        )
+
+
+def test_rate_limited_reference_ramps_then_holds():
+    dt, a_max = 0.0025, 3.0
+    v = (0.3, 0.0)
+    ramp = []
+    for _ in range(40):
+        *v_new, ax, ay = rate_limited_reference(v, (0.5, 0.2), a_max, dt)
+        ramp.append((ax, ay))
+        v = tuple(v_new)
+    # the acceleration has norm a_max along the error until the reference arrives
+    assert math.hypot(*ramp[0]) == pytest.approx(a_max)
+    assert ramp[0][1] / ramp[0][0] == pytest.approx(1.0)
+    n_ramp = math.ceil(math.hypot(0.2, 0.2) / (a_max * dt))
+    assert v == pytest.approx((0.5, 0.2), abs=1e-12)
+    assert ramp[n_ramp + 1] == (0.0, 0.0)
+    # the accelerations sum to the velocity change
+    assert sum(a[0] for a in ramp) * dt == pytest.approx(0.2)
+    # accel_max = 0: the reference is the command, no feedforward
+    assert rate_limited_reference((0.0, 0.0), (0.5, -0.1), 0.0, dt) == (0.5, -0.1, 0.0, 0.0)
 
 
 def test_ground_plane_recovers_a_slope():

@@ -105,6 +105,20 @@ def pyramid_edges(normal: np.ndarray, mu: float) -> np.ndarray:
     )
 
 
+_EDGE_CACHE: dict[tuple[float, float, float, float], np.ndarray] = {}
+
+
+def _edges_cached(normal: np.ndarray, mu: float) -> np.ndarray:
+    """pyramid_edges for the last few (normal, mu) (the ground estimate changes rarely)."""
+    key = (float(normal[0]), float(normal[1]), float(normal[2]), float(mu))
+    E = _EDGE_CACHE.get(key)
+    if E is None:
+        if len(_EDGE_CACHE) > 64:
+            _EDGE_CACHE.clear()
+        E = _EDGE_CACHE[key] = pyramid_edges(normal, mu)
+    return E
+
+
 def wrench_matrix(r: np.ndarray) -> np.ndarray:
     """6 x 3n map A from stacked forces to (force, moment about the CoM); r is n x 3."""
     r = np.atleast_2d(r)
@@ -145,7 +159,7 @@ def distribute_wrench(
     legs = np.flatnonzero(stance)
     if legs.size == 0:
         return f
-    E = pyramid_edges(normal, mu)
+    E = _edges_cached(normal, mu)
     n_beta = 4 * legs.size
     M = np.zeros((6 + n_beta, n_beta))
     R = r[legs]
@@ -157,7 +171,7 @@ def distribute_wrench(
     beta_min = f_min / 4.0
     S = np.asarray(weights, float)
     rhs = np.empty(6 + n_beta)
-    rhs[:6] = S * (np.asarray(wrench, float) - (M[:6] @ np.full(n_beta, beta_min)))
+    rhs[:6] = S * (np.asarray(wrench, float) - beta_min * M[:6].sum(axis=1))
     M[:6] *= S[:, None]
     sqrt_reg = math.sqrt(regularization)
     np.fill_diagonal(M[6:], sqrt_reg)

@@ -149,3 +149,32 @@ def swing_trajectory(
     p[..., 2:] += 16.0 * height * s * s * (1.0 - s) ** 2
     v[..., 2:] += 32.0 * height * s * (1.0 - s) * (1.0 - 2.0 * s) / duration
     return p, v
+
+
+def swing_target(
+    p0: tuple[float, float, float],
+    pf: tuple[float, float, float],
+    s: float,
+    duration: float,
+    height: float,
+) -> tuple[float, float, float, float, float, float]:
+    """:func:`swing_trajectory` for one leg in plain floats (the controller's per-tick path:
+    about ten times cheaper than the vectorised function on one or two legs).
+
+    Returns:
+        (x, y, z, v_x, v_y, v_z) of the swing foot target (F_W, m, m/s).
+    """
+    s = min(max(s, 0.0), 1.0)
+    sigma = s * s * (3.0 - 2.0 * s)
+    dsigma = 6.0 * s * (1.0 - s) / duration
+    dx, dy, dz = pf[0] - p0[0], pf[1] - p0[1], pf[2] - p0[2]
+    bump = 16.0 * height * s * s * (1.0 - s) ** 2
+    dbump = 32.0 * height * s * (1.0 - s) * (1.0 - 2.0 * s) / duration
+    return (
+        p0[0] + sigma * dx,
+        p0[1] + sigma * dy,
+        p0[2] + sigma * dz + bump,
+        dsigma * dx,
+        dsigma * dy,
+        dsigma * dz + dbump,
+    )

@@ -73,12 +73,7 @@ import numpy as np
 from guide_diagram.locomotion.force_distribution import distribute_wrench
 from guide_diagram.locomotion.ground import fit_ground_plane
 from guide_diagram.locomotion.kinematics import KinematicState
-from guide_diagram.locomotion.swing import (
-    lip_deadbeat_gain,
-    lip_neutral_time,
-    raibert_foothold,
-    swing_trajectory,
-)
+from guide_diagram.locomotion.swing import lip_deadbeat_gain, lip_neutral_time, swing_target
 from guide_diagram.locomotion.trot_params import GRAVITY, BodyModel, TrotParams
 
 
@@ -224,7 +219,6 @@ def trot_step(
     x_B, y_B, z_B = ks.p_WB.tolist()
     vbx, vby, vbz = ks.v_WB.tolist()
     vdx, vdy = c * vx - s * vy, s * vx + c * vy
-    v_des = np.array([vdx, vdy])
     # integral of the velocity error in the heading frame, bounded
     i0 = float(memory.v_int[0]) + (vx - (c * vbx + s * vby)) * dt
     i1 = float(memory.v_int[1]) + (vy - (-s * vbx + c * vby)) * dt
@@ -270,38 +264,43 @@ def trot_step(
     )
     # --- joint torques: tau = -J_C^T F - tau_g, F the force a leg pushes the ground back with
     F_leg = f.copy()
-    swing = np.flatnonzero(~stance)
-    if swing.size:
+    if not stance.all():
+        # swing legs in plain floats (one or two legs: numpy's per-call cost dominates)
         T_sw, T_st = gait.swing_duration, gait.stance_duration
-        h_com = max(ks.p_WCcm[2] - plane.height(ks.p_WCcm[0], ks.p_WCcm[1]), 0.1)
+        cx, cy, cz = ks.p_WCcm.tolist()
+        h_com = max(cz - plane.height(cx, cy), 0.1)
         k_fb = lip_deadbeat_gain(T_st, h_com) if params.raibert_kv is None else params.raibert_kv
-        lean = (-params.force_lean * h_com / max(force[2], 0.2 * m * GRAVITY) * m) * np.array(
-            [sx, sy]
-        )
-        p_f = raibert_foothold(
-            ks.p_WB,
-            yaw,
-            body.r_hip_B[swing],
-            ks.v_WB[:2],
-            v_des,
-            wz,
-            (1.0 - progress[swing]) * T_sw,
-            lip_neutral_time(T_st, h_com),
-            k_fb,
-            params.max_step,
-            lean,
-        )
-        z_f = plane.height(p_f[:, 0], p_f[:, 1]) - params.touchdown_depth
-        p_d, v_d = swing_trajectory(
-            liftoff[swing],
-            np.column_stack([p_f, z_f]),
-            progress[swing],
-            T_sw,
-            params.swing_height,
-        )
-        F_leg[swing] = -(
-            params.swing_kp * (p_d - ks.p_WC[swing]) + params.swing_kd * (v_d - ks.v_WC[swing])
-        )
+        half_tn = 0.5 * lip_neutral_time(T_st, h_com)
+        lean = -params.force_lean * h_com * m / max(float(force[2]), 0.2 * m * GRAVITY)
+        # the step of the foothold from the hip (the same for every leg), bounded
+        stx = half_tn * vbx + k_fb * (vbx - vdx) + lean * sx
+        sty = half_tn * vby + k_fb * (vby - vdy) + lean * sy
+        n_step = math.hypot(stx, sty)
+        if n_step > params.max_step:
+            stx, sty = stx * params.max_step / n_step, sty * params.max_step / n_step
+        kp_sw, kd_sw = params.swing_kp, params.swing_kd
+        p_WC, v_WC = ks.p_WC.tolist(), ks.v_WC.tolist()
+        for i in np.flatnonzero(~stance).tolist():
+            t_rem = (1.0 - float(progress[i])) * T_sw
+            a = yaw + wz * t_rem
+            ca, sa = math.cos(a), math.sin(a)
+            rx, ry = body.r_hip_B[i].tolist()
+            xf = x_B + vdx * t_rem + ca * rx - sa * ry + stx
+            yf = y_B + vdy * t_rem + sa * rx + ca * ry + sty
+            zf = plane.height(xf, yf) - params.touchdown_depth
+            px, py, pz, vx_d, vy_d, vz_d = swing_target(
+                tuple(liftoff[i].tolist()),
+                (xf, yf, zf),
+                float(progress[i]),
+                T_sw,
+                params.swing_height,
+            )
+            p, v = p_WC[i], v_WC[i]
+            F_leg[i] = (
+                -(kp_sw * (px - p[0]) + kd_sw * (vx_d - v[0])),
+                -(kp_sw * (py - p[1]) + kd_sw * (vy_d - v[1])),
+                -(kp_sw * (pz - p[2]) + kd_sw * (vz_d - v[2])),
+            )
     tau = -np.einsum("kij,ki->kj", ks.J_C, F_leg).ravel() - ks.tau_g
     new_memory = TrotMemory(
         footholds, liftoff, stance.copy(), yaw_des, np.array([i0, i1]), np.array([vx, vy])
