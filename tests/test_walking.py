@@ -110,6 +110,21 @@ def test_short_walk_tracks_the_speed():
     assert 0.8 * TARGET_SPEED * duration < logs["p_B"][-1, 0] < 1.1 * TARGET_SPEED * duration
 
 
+def test_command_steps_follow_the_schedule():
+    logs, summary = simulate_walk(
+        (0.3, 0.0, 0.0), duration=3.0, command_steps=[(1.5, (0.5, 0.0, 0.0))]
+    )
+    assert not summary["fell"]
+    t, u, v = logs["t"], logs["u"], logs["v_B"][:, 0]
+    assert np.all(u[t < 1.5 - 1e-9] == [0.3, 0.0, 0.0])
+    assert np.all(u[t >= 1.5] == [0.5, 0.0, 0.0])
+    # the speed follows the step (stride means: 1 to 1.5 s, then 2.5 to 3 s)
+    assert np.mean(v[(t >= 1.0) & (t < 1.5)]) == pytest.approx(0.3, abs=0.05)
+    assert np.mean(v[t >= 2.5]) == pytest.approx(0.5, abs=0.05)
+    with pytest.raises(ValueError, match="command_steps"):
+        simulate_walk((0.3, 0.0, 0.0), duration=1.0, command_steps=[(0.5, (1.0, 0.0))])
+
+
 # ----------------------------------------------------------------------------- slow
 
 LONG = 60.0

@@ -47,7 +47,7 @@ class GaitParams:
     period: float = 0.5
     duty: float = 0.5
     offsets: tuple[float, float, float, float] = TROT_OFFSETS
-    dt: float = 0.002
+    dt: float = 0.0025
 
     def validate(self) -> GaitParams:
         if not (math.isfinite(self.period) and self.period > 0):
