@@ -402,11 +402,36 @@ def test_trot_step_supports_the_weight_at_rest(plant_model):
     np.testing.assert_allclose(again.to_vector(), new_memory.to_vector())
 
 
+def test_trot_step_feeds_the_reference_acceleration_forward(plant_model):
+    plant, model = plant_model
+    params = TrotParams()
+    kin = RobotKinematics(plant, model)
+    body = BodyModel.from_plant(plant, model, params.stance_width)
+    ks = kin.compute(plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))
+    stance = np.ones(4, bool)  # four feet: the horizontal force is reachable
+    memory = TrotMemory.initial(ks, stance)
+    np.testing.assert_allclose(memory.v_ref, 0.0)
+    _, new_memory, f = trot_step(
+        ks, np.array([0.5, 0.0, 0.0]), stance, np.zeros(4), memory, params, body
+    )
+    dt, a = params.period, params.accel_max
+    # the reference moves by a_max dt towards the command ...
+    np.testing.assert_allclose(new_memory.v_ref, [a * dt, 0.0], atol=1e-15)
+    # ... and F_x = m (a_max + k_v v_r + k_i v_r dt) at rest
+    expected = body.mass * (a + params.kv_xy * a * dt + params.ki_xy * a * dt * dt)
+    assert f[:, 0].sum() == pytest.approx(expected, rel=0.02)
+    assert abs(f[:, 1].sum()) < 1.0
+
+
 def test_trot_params_validate():
     with pytest.raises(ValueError, match="pitch_follow"):
         TrotParams(pitch_follow=2.0).validate()
     with pytest.raises(ValueError, match="kv_xy"):
         TrotParams(kv_xy=-1.0).validate()
+    with pytest.raises(ValueError, match="accel_max"):
+        TrotParams(accel_max=-1.0).validate()
+    with pytest.raises(ValueError, match="raibert_kv"):
+        TrotParams(raibert_kv=-0.1).validate()
 
 
 def test_locomotion_controller_ports():
