@@ -220,8 +220,9 @@ def plot(results: dict[str, Any], path: str) -> None:
         for name, r in results.get(part, {}).items():
             t, v = np.array(r["t"]), np.array(r["v"])
             n = int(round(GAIT_PERIOD / (t[1] - t[0])))
-            v_avg = np.convolve(v, np.ones(n) / n, mode="same")
-            ax.plot(t, v_avg, label=f"{name} (stride avg {r['mean_speed']:.3f})")
+            v_avg = np.convolve(v, np.ones(n) / n, mode="valid")
+            label = f"{name} (stride avg {r['mean_speed']:.3f})"
+            ax.plot(t[n // 2 : n // 2 + v_avg.size], v_avg, label=label)
         ax.axhline(SPEED, color="k", ls="--", lw=0.8)
         ax.set_ylim(0.0, 0.7)
         ax.set_title(f"{part}: forward speed, 0.5 s moving average")
