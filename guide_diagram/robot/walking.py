@@ -36,6 +36,7 @@ from guide_diagram.robot import model as robot
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
+from guide_diagram.world import terrain as terrain_module
 
 #: A fall: the torso below this height above the ground (m) ...
 FALL_HEIGHT = 0.25
@@ -65,16 +66,12 @@ class WalkingRobot:
 def _ground_height(terrain: Any, x: float, y: float) -> float:
     if terrain is None:
         return 0.0
-    from guide_diagram.world import terrain as terrain_module
-
     return float(terrain_module.height_at(terrain, x, y))
 
 
 def _ground_height_array(terrain: Any, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     if terrain is None:
         return np.zeros_like(x)
-    from guide_diagram.world import terrain as terrain_module
-
     return np.asarray(terrain_module.height_at(terrain, x, y), float)
 
 
