@@ -42,6 +42,7 @@ from guide_diagram.control.yaw_policies import add_yaw_scheduler
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
 from guide_diagram.estimation.slope_estimator import SlopeEstimator, SlopeParams
+from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.planar import rotate_xy
 from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
@@ -52,6 +53,7 @@ from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
 from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception, mass_and_inertia_zz
 from guide_diagram.robot.walking import add_walking_robot
+from guide_diagram.sim.run_monitor import ProgressReporter, add_run_monitor
 from guide_diagram.sim.scenario import Scenario
 from guide_diagram.sim.scene_overlay import add_scene_overlay
 from guide_diagram.sim.visualization import add_visualization
@@ -266,7 +268,8 @@ def add_slope_estimator(
 
 
 def build_guide_diagram(
-    scenario: Scenario, with_loggers: bool = True, meshcat: Meshcat | None = None
+    scenario: Scenario, with_loggers: bool = True, meshcat: Meshcat | None = None,
+    progress=None,
 ) -> GuideDiagram:
     """Wire the closed loop for ``scenario`` (validated first); see docs/design.md.
 
@@ -377,6 +380,14 @@ def build_guide_diagram(
     if meshcat is not None:
         add_scene_overlay(builder, meshcat, scenario.terrain, log_ports)
     loggers = _add_loggers(builder, log_ports) if with_loggers else {}
+    add_run_monitor(  # ends the run on a fall, a runaway or a completed path
+        builder, path.length - COMPLETION_TOLERANCE, path.speed, scenario.terrain,
+        reference.GetOutputPort("arc_length"),
+        plant_state=body.walking.state if body.walking is not None else None,
+        robot_pose=robot_pose, reference_pose=reference.GetOutputPort("reference_pose"),
+        base_velocity=body.base_velocity)
+    if progress is not None:  # a display of the simulated time (sim.console.Progress)
+        builder.AddNamedSystem("progress", ProgressReporter(progress))
     exported = {
         "robot_pose": robot_pose,
         "velocity_command": command,

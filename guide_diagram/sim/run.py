@@ -15,12 +15,10 @@ from pathlib import Path as FilePath
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
-from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE, summarize
-from guide_diagram.log_format import LOG_PERIOD
-from guide_diagram.robot.walking import has_fallen, simulate_walk
-from guide_diagram.sim.console import Progress, add_progress_monitor
+from guide_diagram.evaluation.metrics import summarize
+from guide_diagram.robot.walking import simulate_walk
+from guide_diagram.sim.console import Progress
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import (
     non_finite_notes,
@@ -35,18 +33,16 @@ from guide_diagram.sim.run_folder import (
     locked,
     start_writing,
 )
+from guide_diagram.sim.run_monitor import (  # noqa: F401 (re-exported)
+    LINGER_AFTER_COMPLETION,
+    RUNAWAY_SPEED_FACTOR,
+    RUNAWAY_TRACKING_ERROR,
+    end_reason,
+)
 from guide_diagram.sim.scenario import MAX_DURATION, Scenario
 from guide_diagram.sim.visualization import local_meshcat, recording_html
-from guide_diagram.world import terrain
 from guide_diagram.world.ground_truth import true_slope_log
 
-#: A guided run ends this long after the reference reaches the end of the path [s].
-LINGER_AFTER_COMPLETION = 2.0
-#: On the ideal base a run has run away (and ends, failed) when the base moves faster
-#: than this many times the path speed ...
-RUNAWAY_SPEED_FACTOR = 3.0
-#: ... or is farther than this from its reference [m].
-RUNAWAY_TRACKING_ERROR = 5.0
 #: Longest run ``record`` may animate [s]: a Meshcat recording keeps every frame in memory
 #: (measured: about 250 kB per simulated second on the ideal base, 30 frames/s).
 MAX_RECORD_DURATION = 300.0
@@ -73,65 +69,6 @@ def collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
         logs[key] = data[:, 0] if data.shape[1] == 1 else data
     logs["t"] = t
     return logs
-
-
-def add_run_monitor(simulator: Simulator, built: GuideDiagram) -> dict[str, str]:
-    """Ends the run when the robot falls (walking robot), runs away (ideal base) or
-    LINGER s after the path is done.
-
-    Checked every LOG_PERIOD of simulated time. Returns a dict that receives ``reason``
-    ("fell", "runaway" or "completed") when the run ends early. The fall check reads
-    ground truth (torso height over the true terrain, and tilt): it only stops the run,
-    it feeds nothing back. On the ideal base, which cannot fall, a base speed above
-    ``RUNAWAY_SPEED_FACTOR`` times the path speed or a tracking error above
-    ``RUNAWAY_TRACKING_ERROR`` is a runaway (e.g. a push far beyond the stopping force
-    drives it backwards for ever): a failed run, like a fall.
-    """
-    diagram = simulator.get_system()
-    reference = diagram.GetSubsystemByName("path_reference")
-    arc_length = reference.GetOutputPort("arc_length")
-    end_s = built.path.length - COMPLETION_TOLERANCE
-    walking = built.walking
-    terrain_params = built.scenario.terrain
-    outcome: dict[str, str] = {}
-    completed_at: list[float] = []
-    next_check = [0.0]
-    watch = None
-    if walking is None and {"p_B", "p_R", "v_B"} <= set(built.loggers):
-        watch = {key: built.loggers[key] for key in ("p_B", "p_R", "v_B")}
-    max_speed = RUNAWAY_SPEED_FACTOR * built.path.speed
-
-    def ran_away(root_context) -> bool:
-        value = {key: logger.get_input_port().Eval(logger.GetMyContextFromRoot(root_context))
-                 for key, logger in watch.items()}
-        speed = math.hypot(value["v_B"][0], value["v_B"][1])
-        error = math.hypot(*(value["p_B"][:2] - value["p_R"][:2]))
-        return not (speed <= max_speed and error <= RUNAWAY_TRACKING_ERROR)
-
-    def monitor(root_context) -> EventStatus:
-        t = root_context.get_time()
-        if t < next_check[0]:
-            return EventStatus.Succeeded()
-        next_check[0] = t + LOG_PERIOD
-        if walking is not None:
-            x = walking.plant.GetPositions(walking.plant.GetMyContextFromRoot(root_context))
-            if has_fallen(x, float(terrain.height_at(terrain_params, x[4], x[5]))):
-                outcome["reason"] = "fell"
-                return EventStatus.ReachedTermination(diagram, "the robot fell")
-        if watch is not None and ran_away(root_context):
-            outcome["reason"] = "runaway"
-            return EventStatus.ReachedTermination(diagram, "the base ran away")
-        s = arc_length.Eval(reference.GetMyContextFromRoot(root_context))[0]
-        if s >= end_s:
-            if not completed_at:
-                completed_at.append(t)
-            elif t >= completed_at[0] + LINGER_AFTER_COMPLETION:
-                outcome["reason"] = "completed"
-                return EventStatus.ReachedTermination(diagram, "path completed")
-        return EventStatus.Succeeded()
-
-    simulator.set_monitor(monitor)
-    return outcome
 
 
 def run(
@@ -175,30 +112,29 @@ def _run(scenario: Scenario, duration: float, out_dir: FilePath | None,
         return _run_walk(scenario, duration, out_dir)
     if record is not None and meshcat is None:
         meshcat = local_meshcat()
-    built = build_guide_diagram(scenario, meshcat=meshcat)
+    built = build_guide_diagram(scenario, meshcat=meshcat, progress=progress)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(0.0)
-    end_reason = add_run_monitor(simulator, built)
-    if progress is not None:
-        add_progress_monitor(simulator, progress)
     try:  # the input was validated and the diagram built: a ValueError is not the input's
         simulator.Initialize()
         if record is not None:
             meshcat.StartRecording(set_visualizations_while_recording=False)
         wall_time_start = time.perf_counter()
-        simulator.AdvanceTo(duration)
+        status = simulator.AdvanceTo(duration)
         wall_time_s = time.perf_counter() - wall_time_start
     except ValueError as e:
         raise RuntimeError(f"the simulation failed on validated input: {e}") from e
+    reason = end_reason(status)  # the run monitor's verdict (sim.run_monitor)
     if progress is not None:
-        progress.finish(simulator.get_context().get_time(), end_reason.get("reason", ""))
+        progress.finish(simulator.get_context().get_time(),
+                        "" if reason == "duration" else reason)
     logs = collect_logs(built, simulator.get_context())
     if "phi_true" not in logs:
         logs["phi_true"] = true_slope_log(scenario.terrain, logs["p_B"])
-    logs["fell"] = np.array(end_reason.get("reason") == "fell")
+    logs["fell"] = np.array(reason == "fell")
     summary = summarize(built, logs, duration=duration, wall_time_s=wall_time_s)
-    summary["runaway"] = end_reason.get("reason") == "runaway"
-    summary["end_reason"] = end_reason.get("reason", "duration")
+    summary["runaway"] = reason == "runaway"
+    summary["end_reason"] = reason
     notes = non_finite_notes(summary)
     if notes:
         summary["notes"] = notes

@@ -32,8 +32,9 @@ CASES = {
     # The paper's stopping test on the ideal base (15 s).
     ("stop-force-ideal", None): "6b66a1947e3425670fd132143c34cdce2b0bdf0e0439246acd7bb604f527741a",
     # The walking robot with observer, camera and user: the first 3 s of study test 2
-    # (re-recorded when the observer moved from 1 kHz to 400 Hz).
-    ("study-test-2", 3.0): "b14d28801143867f2d336a16c4abfb2312822ca7f9202120fb2fb74aa675bc6e",
+    # (re-recorded when the observer moved to 400 Hz, and for the new trot controller at
+    # K_P = 5).
+    ("study-test-2", 3.0): "a0a3a3118b6f382001bd2bd5bad8e851bf163577fcf051d857c50f81f5596b8a",
 }
 
 

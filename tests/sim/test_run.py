@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import guide_diagram.sim.run as run_module
+from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.sim.run import run
 from guide_diagram.sim.run_folder import locked
@@ -163,7 +164,7 @@ def test_monitor_ends_a_completed_path_after_lingering():
     text = ("duration: 20.0\nscripted_wrench: []\n"
             "path: {speed: 0.5, segments: [!Line {start: [0, 0], end: [1, 0]}]}\n")
     logs, summary = run(load_scenario("stop-force-ideal", overrides=text))
-    end_s = 1.0 - run_module.COMPLETION_TOLERANCE
+    end_s = 1.0 - COMPLETION_TOLERANCE
     reached = logs["t"][logs["s"] >= end_s]
     assert reached.size > 0
     t_completed, t_end = reached[0], logs["t"][-1]
