@@ -216,3 +216,38 @@ def slope_error_summary(
         "max": float(err.max()),
         "count": int(err.size),
     }
+
+
+def flat_deadband_share(
+    t: ArrayLike,
+    phi_hat: ArrayLike,
+    phi_true: ArrayLike,
+    period: float = 0.1,
+    window: float = 1.0,
+    change_tol: float = 1e-3,
+) -> dict[str, float]:
+    """Share of the estimator's frames on flat ground that read 0 (inside the deadband).
+
+    One sample per estimator frame (the first log sample of each ``period``), on flat
+    ground (|phi_true| <= ``change_tol``), leaving out frames within ``window`` seconds
+    of a change of phi_true (as :func:`slope_error_summary`). Returns ``share`` (NaN
+    when no frame is left), ``count`` and ``max_abs`` (rad, the largest flat reading).
+    """
+    t, phi_hat, phi_true = (np.asarray(a, float).ravel() for a in (t, phi_hat, phi_true))
+    if not (t.shape == phi_hat.shape == phi_true.shape):
+        raise ValueError("t, phi_hat and phi_true must have the same length")
+    frame = np.floor(t / period + 1e-9)
+    first = np.r_[True, np.diff(frame) > 0]
+    keep = first & (np.abs(phi_true) <= change_tol)
+    changes = t[1:][np.abs(np.diff(phi_true)) > change_tol]
+    if changes.size:
+        distance = np.min(np.abs(t[:, None] - changes[None, :]), axis=1)
+        keep &= distance > window
+    readings = phi_hat[keep]
+    if readings.size == 0:
+        return {"share": math.nan, "count": 0, "max_abs": math.nan}
+    return {
+        "share": float(np.mean(readings == 0.0)),
+        "count": int(readings.size),
+        "max_abs": float(np.max(np.abs(readings))),
+    }

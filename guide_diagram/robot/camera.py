@@ -3,9 +3,9 @@
 ANYmal D carries Intel RealSense D435 depth cameras; the defaults follow its depth
 stream (vertical field of view about 58 deg) at a reduced 160 x 120 resolution, which
 is plenty for a plane fit after the paper's 25x downsampling (768 points). The rendered
-depth is exact unless ``CameraParams.depth_noise`` > 0 (:class:`DepthNoise`, a stereo
-camera's error growing with the square of the depth; with 0.005 m at 1 m the standing
-estimate on the 8.5 deg ramp scatters by about 0.001 rad and flat still reads 0).
+depth is exact; :func:`add_depth_camera` passes it through
+:class:`~guide_diagram.robot.depth_senses.DepthSenses` (the D435's noise, quantisation and
+missing pixels; the scenario's ``senses.depth``, on by default) when given its parameters.
 
 The sensor renders on demand: nothing is rendered until a consumer evaluates the
 ``point_cloud`` (or ``depth_image``) port. The intended consumer is the slope estimator
@@ -37,7 +37,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     ClippingRange,
     DepthRange,
@@ -52,10 +51,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.perception import BaseField, DepthImageToPointCloud
-from pydrake.systems.framework import Context, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.sensors import CameraInfo, ImageDepth32F, PixelType, RgbdSensor
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.sensors import CameraInfo, PixelType, RgbdSensor
 
-from guide_diagram.validation import finite, integer, non_negative, positive, require
+from guide_diagram.robot.depth_senses import DepthSenses, DepthSensesParams
+from guide_diagram.validation import finite, integer, positive, require
 
 os.environ.setdefault("LP_NUM_THREADS", "0")  # see "Render threads" above
 
@@ -75,12 +75,8 @@ class CameraParams:
         period: sampling period of the consumer (s); 0.1 s = the paper's 10 Hz.
         near, far: clipping and valid depth range (m); depths outside are dropped
             (they become non-finite points).
-        depth_noise: standard deviation of the depth error at 1 m (m); the error grows
-            with the square of the depth, as for stereo depth cameras (a RealSense
-            D435 is specified below 2 % at 2 m, i.e. depth_noise about 0.005-0.01).
-            0 (default): exact rendered depth.
-        noise_seed: seed of the depth noise; the noise of a frame is a function of the
-            seed and the frame's time only, so runs are reproducible.
+        noise_seed: seed of the depth senses (``senses.depth``); the noise of a frame is
+            a function of the seed and the frame's time only, so runs are reproducible.
     """
 
     width: int = 160
@@ -89,7 +85,6 @@ class CameraParams:
     period: float = 0.1
     near: float = 0.1
     far: float = 10.0
-    depth_noise: float = 0.0
     noise_seed: int = 0
 
     def __post_init__(self) -> None:
@@ -106,7 +101,6 @@ class CameraParams:
         finite(self.far, f"{prefix}.far")
         require(self.far > self.near,
                 f"{prefix}.far must be > {prefix}.near (got far {self.far}, near {self.near})")
-        non_negative(self.depth_noise, f"{prefix}.depth_noise")
         integer(self.noise_seed, f"{prefix}.noise_seed", low=0, high=2**31 - 1)
 
     def camera_info(self) -> CameraInfo:
@@ -163,6 +157,7 @@ def add_depth_camera(
     X_PC: RigidTransform,
     params: CameraParams | None = None,
     name: str = "front_camera",
+    senses: DepthSensesParams | None = None,
 ) -> DepthCameraPorts:
     """Adds a depth camera with frame C at ``X_PC`` in the SceneGraph frame ``parent_frame_id``.
 
@@ -170,7 +165,8 @@ def add_depth_camera(
     :data:`RENDERER_NAME` the first time, then adds an ``RgbdSensor`` (only its depth
     image is ever evaluated, so only depth is rendered) and a ``DepthImageToPointCloud``
     whose ``camera_pose`` input is left unconnected, so the cloud stays in C (with
-    :class:`DepthNoise` in between when ``params.depth_noise`` > 0). ``X_PC``
+    :class:`DepthSenses` in between when ``senses`` is given and enabled, seeded with
+    ``params.noise_seed``). ``X_PC``
     follows Drake's camera convention (+z optical axis, +x right, +y down). Call before
     ``builder.Build()``.
     """
@@ -194,10 +190,10 @@ def add_depth_camera(
         DepthImageToPointCloud(params.camera_info(), PixelType.kDepth32F, 1.0, BaseField.kXYZs),
     )
     depth_image = sensor.depth_image_32F_output_port()
-    if params.depth_noise > 0.0:
+    if senses is not None and senses.enabled:
         noise = builder.AddNamedSystem(
-            f"{name}_depth_noise",
-            DepthNoise(params.width, params.height, params.depth_noise, params.noise_seed),
+            f"{name}_depth_senses",
+            DepthSenses(params.camera_info(), senses, params.noise_seed),
         )
         builder.Connect(depth_image, noise.GetInputPort("depth_image"))
         depth_image = noise.GetOutputPort("noisy_depth_image")
@@ -218,6 +214,7 @@ def add_depth_camera_on_frame(
     frame: Frame,
     params: CameraParams | None = None,
     name: str = "front_camera",
+    senses: DepthSensesParams | None = None,
 ) -> DepthCameraPorts:
     """:func:`add_depth_camera` on a plant frame (e.g. the robot's ``front_camera`` frame).
 
@@ -227,7 +224,7 @@ def add_depth_camera_on_frame(
     body = frame.body()
     parent_id = plant.GetBodyFrameIdOrThrow(body.index())
     X_PC = frame.GetFixedPoseInBodyFrame()
-    return add_depth_camera(builder, scene_graph, parent_id, X_PC, params, name)
+    return add_depth_camera(builder, scene_graph, parent_id, X_PC, params, name, senses)
 
 
 def look_rotation(yaw: float, pitch_down: float) -> RotationMatrix:
@@ -242,51 +239,3 @@ def look_rotation(yaw: float, pitch_down: float) -> RotationMatrix:
     x_C = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
     y_C = np.cross(z_C, x_C)
     return RotationMatrix(np.column_stack([x_C, y_C, z_C]))
-
-
-class DepthNoise(LeafSystem):
-    """Adds depth-proportional Gaussian noise to a depth image (a stereo camera's error).
-
-    .. pydrake_system::
-
-        name: DepthNoise
-        input_ports:
-        - depth_image
-        output_ports:
-        - noisy_depth_image
-
-    .. math::
-
-        \\tilde z = z + \\sigma_1 z^2 \\, \\epsilon, \\qquad \\epsilon \\sim N(0, 1),
-
-    with sigma_1 the standard deviation at 1 m (m). Invalid pixels (0 or inf) stay
-    invalid; noisy depths are clipped at 0 from below. The noise is drawn from a
-    generator seeded with (seed, time in microseconds), so a frame's noise depends on
-    the seed and the time only: no state, reproducible, different from frame to frame.
-    The output is computed when evaluated, i.e. at the consumer's rate.
-    """
-
-    def __init__(self, width: int, height: int, sigma_1m: float, seed: int = 0) -> None:
-        super().__init__()
-        if not (math.isfinite(sigma_1m) and sigma_1m >= 0.0):
-            raise ValueError(f"depth_noise must be >= 0, got {sigma_1m}")
-        self._sigma = float(sigma_1m)
-        self._seed = int(seed)
-        self._depth_port = self.DeclareAbstractInputPort(
-            "depth_image", AbstractValue.Make(ImageDepth32F(width, height))
-        )
-        self._noisy_port = self.DeclareAbstractOutputPort(
-            "noisy_depth_image",
-            lambda: AbstractValue.Make(ImageDepth32F(width, height)),
-            self._calc,
-            prerequisites_of_calc={self._depth_port.ticket(), self.time_ticket()},
-        )
-
-    def _calc(self, context: Context, output: AbstractValue) -> None:
-        z = self._depth_port.Eval(context).data
-        rng = np.random.default_rng((self._seed, round(context.get_time() * 1e6)))
-        valid = np.isfinite(z) & (z > 0.0)
-        z_valid = np.where(valid, z, np.float32(0.0))
-        epsilon = rng.standard_normal(z.shape, np.float32)
-        noisy = z_valid + np.float32(self._sigma) * np.square(z_valid) * epsilon
-        output.get_mutable_value().mutable_data[:] = np.where(valid, np.maximum(noisy, 0.0), z)

@@ -45,11 +45,13 @@ from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.planar import rotate_xy
 from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
 from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
+from guide_diagram.robot.depth_senses import DepthSensesParams
 from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
 from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception, mass_and_inertia_zz
+from guide_diagram.robot.proprioception import Proprioception
 from guide_diagram.robot.walking import add_walking_robot
 from guide_diagram.sim.scenario import Scenario
 from guide_diagram.sim.visualization import add_visualization
@@ -183,6 +185,25 @@ def _add_ideal_body(
                  scene_graph=scene.scene_graph if scene is not None else None)
 
 
+def _add_proprioception(
+    builder: DiagramBuilder, scenario: Scenario, walking
+) -> tuple[OutputPort, OutputPort]:
+    """The drives' readings of the state and torques (``senses.proprioception``).
+
+    The exact plant state and commanded torques when the model is disabled. Seeded with
+    the scenario's seed. Only the momentum observer reads them: the locomotion controller
+    is wired to the plant state inside ``add_walking_robot``.
+    """
+    params = scenario.senses.proprioception
+    if not params.enabled:
+        return walking.state, walking.joint_torques
+    drives = builder.AddNamedSystem("proprioception", Proprioception(
+        walking.plant, params, seed=scenario.seed, period=walking.plant.time_step()))
+    builder.Connect(walking.state, drives.GetInputPort("state"))
+    builder.Connect(walking.joint_torques, drives.GetInputPort("joint_torques"))
+    return drives.GetOutputPort("measured_state"), drives.GetOutputPort("measured_torques")
+
+
 def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> _Body:
     """The walking quadruped; the admittance sees the momentum observer's filtered wrench."""
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
@@ -214,8 +235,9 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     observer = builder.AddNamedSystem(
         "momentum_observer", MomentumObserver(plant, scenario.observer)
     )
-    builder.Connect(walking.state, observer.GetInputPort("state"))
-    builder.Connect(walking.joint_torques, observer.GetInputPort("joint_torques"))
+    measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
+    builder.Connect(measured_state, observer.GetInputPort("state"))
+    builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))
     builder.Connect(walking.stance, observer.GetInputPort("stance"))
     low_pass = builder.AddNamedSystem(
         "wrench_low_pass",
@@ -242,6 +264,7 @@ def add_slope_estimator(
     camera_params: CameraParams | None = None,
     params: SlopeParams | None = None,
     name: str = "slope_estimator",
+    senses: DepthSensesParams | None = None,
 ) -> tuple[SlopeEstimator, DepthCameraPorts]:
     """Adds the depth camera on ``camera_frame`` and a :class:`SlopeEstimator` fed by it.
 
@@ -250,11 +273,13 @@ def add_slope_estimator(
     connected to the estimator's ``robot_pose`` input; otherwise that input is left for
     the caller. Hide the robot's own geometry from the camera first
     (``robot.hide_robot_from_perception``): it costs about 0.27 ms per plant step
-    otherwise. Returns (estimator, camera ports).
+    otherwise. ``senses``: the camera's depth senses (None: exact depth). Returns
+    (estimator, camera ports).
     """
     camera_params = camera_params or CameraParams()
     camera_params.validate()
-    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params)
+    camera = add_depth_camera_on_frame(builder, plant, scene_graph, camera_frame, camera_params,
+                                       senses=senses)
     estimator = builder.AddNamedSystem(name, SlopeEstimator(params, camera_params.period))
     builder.Connect(camera.point_cloud, estimator.GetInputPort("point_cloud"))
     builder.Connect(camera.camera_pose, estimator.GetInputPort("camera_pose"))
@@ -318,7 +343,8 @@ def build_guide_diagram(
     # Slope: RANSAC on the depth camera (Sec. V), or a profile phi(s) from the scenario.
     if body.camera is not None:
         estimator, _ = add_slope_estimator(
-            builder, *body.camera, robot_pose, scenario.camera, scenario.slope
+            builder, *body.camera, robot_pose, scenario.camera, scenario.slope,
+            senses=scenario.senses.depth,
         )
         slope = estimator.GetOutputPort("slope")
         extra_logs["slope_valid"] = estimator.GetOutputPort("valid")

@@ -25,6 +25,7 @@ from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
 from guide_diagram.robot.model import PlantParams
+from guide_diagram.robot.senses import SensesParams
 from guide_diagram.validation import finite_vector, integer, positive, require
 from guide_diagram.world.human import HumanParams
 from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
@@ -48,6 +49,7 @@ class Scenario:
     ``slope_source``: ``camera`` (RANSAC on the simulated depth camera, Sec. V) or
     ``profile`` (phi as a piecewise-linear function of the reference arc length, given by
     ``slope_profile``; a stand-in for quick studies of the policies).
+    ``senses``: the sensor models (:mod:`guide_diagram.robot.senses`), realistic by default.
     """
 
     name: str = "custom"
@@ -69,6 +71,7 @@ class Scenario:
     terrain: TerrainParams = field(default_factory=lambda: TerrainParams(layout="flat"))
     camera: CameraParams = field(default_factory=CameraParams)
     slope: SlopeParams = field(default_factory=SlopeParams)
+    senses: SensesParams = field(default_factory=SensesParams)
     scripted_wrench: list[ScriptedWrenchConfig] = field(default_factory=list)
     human: HumanParams = field(default_factory=lambda: HumanParams(enabled=False))
     walk_command: list[float] = field(default_factory=list)
@@ -95,7 +98,7 @@ class Scenario:
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
         for name in ("path", "policy", "admittance", "tank", "observer", "plant", "terrain",
-                     "camera", "slope", "human"):
+                     "camera", "slope", "senses", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")

@@ -248,3 +248,18 @@ def test_generic_metrics_by_hand():
     m = generic_metrics(built_for(scenario), logs)
     assert m["completed"] is False and m["time_to_complete"] is None
     assert m["final_arc_length"] == 9.0
+
+
+def test_flat_deadband_share_counts_one_sample_per_frame_on_flat_ground():
+    from guide_diagram.evaluation.metrics import flat_deadband_share
+
+    t = np.arange(0.0, 20.0, 0.01)
+    phi_true = np.where((t >= 10.0), 0.15, 0.0)  # flat, then a slope from 10 s
+    phi_hat = np.zeros_like(t)
+    phi_hat[(t >= 2.0) & (t < 3.0)] = 0.03  # 10 frames outside the deadband
+    phi_hat[t >= 10.0] = 0.15
+    out = flat_deadband_share(t, phi_hat, phi_true, period=0.1, window=1.0)
+    # flat frames: 0 .. 9 s (the last second before the change is left out) = 90 frames
+    assert out["count"] == 90
+    assert out["share"] == pytest.approx(80 / 90)
+    assert out["max_abs"] == pytest.approx(0.03)

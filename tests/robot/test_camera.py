@@ -12,6 +12,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from guide_diagram.estimation.slope_estimator import SlopeEstimator, estimate_slope
 from guide_diagram.robot.camera import CameraParams, add_depth_camera, look_rotation
+from guide_diagram.robot.depth_senses import DepthSensesParams
 from guide_diagram.world.terrain import TerrainParams, add_terrain, height_at, slope_ahead
 
 A = math.radians(8.5)
@@ -282,37 +283,10 @@ class _BasePose(LeafSystem):
         output.SetFromVector([q[4], q[5], yaw])
 
 
-def test_depth_noise_statistics_and_reproducibility():
-    """sigma(z) = depth_noise z^2: looking straight down from 2 m, std = 4 depth_noise."""
-    params = CameraParams(depth_noise=0.002, noise_seed=3)
-    X_WC = RigidTransform(look_rotation(0.0, math.pi / 2), [0.0, 0.0, 2.0])
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
-    add_terrain(plant, TerrainParams(layout="flat"))
-    plant.Finalize()
-    cam = add_depth_camera(builder, scene_graph, scene_graph.world_frame_id(), X_WC, params)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    to_cloud_context = cam.to_point_cloud.GetMyContextFromRoot(context)
-
-    def depths():
-        return cam.point_cloud.Eval(to_cloud_context).xyzs()[2].astype(float)
-
-    z0 = depths()
-    assert np.std(z0) == pytest.approx(4 * 0.002, rel=0.05)  # 19200 samples
-    assert np.mean(z0) == pytest.approx(2.0, abs=3e-4)
-    context.SetTime(0.1)
-    z1 = depths()
-    assert not np.array_equal(z0, z1)  # a new frame, new noise
-    context.SetTime(0.0)
-    np.testing.assert_array_equal(depths(), z0)  # a function of (seed, time)
-    with pytest.raises(ValueError, match=r"camera\.depth_noise must be a finite number >= 0"):
-        CameraParams(depth_noise=-0.1).validate()
-
-
 def test_noisy_camera_still_reads_the_slope():
-    """With a realistic depth error (0.5 % at 1 m) the 8.5 deg ramp and flat still read."""
-    params = CameraParams(depth_noise=0.005)
+    """With the D435 senses (2 % at 2 m, 1 mm, grazing and edge pixels dropped) the 8.5 deg
+    ramp and flat still read."""
+    params = CameraParams(noise_seed=5)
     poses = [(-5.0, 0.0, 0.0), (12.0, 0.0, 0.0), (15.0, -1.0, math.pi), (12.0, -1.0, math.pi / 2)]
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
@@ -326,6 +300,7 @@ def test_noisy_camera_still_reads_the_slope():
             _robot_camera_pose(PLAYGROUND, *pose),
             params,
             name=f"cam{i}",
+            senses=DepthSensesParams(),
         )
         for i, pose in enumerate(poses)
     ]
