@@ -124,10 +124,12 @@ def _add_user_and_scripted_force(
     user_force = scripted = None
     if scenario.human.enabled:
         hand0 = _initial_grip_position(scenario.start_pose)
-        human = builder.AddNamedSystem("human", HumanModel(scenario.human, hand0))
+        human = builder.AddNamedSystem("human",
+                                       HumanModel(scenario.human, hand0, scenario.terrain))
         builder.Connect(grip_state, human.GetInputPort("grip_state"))
         user_force = human.GetOutputPort("force")
-        logs["p_H"] = human.GetOutputPort("human_state")
+        logs.update(p_H=human.GetOutputPort("human_state"),  # (x, y, z): on the terrain
+                    v_H=human.GetOutputPort("human_velocity"), grade_H=human.GetOutputPort("grade"))
         logs["f_grip"] = user_force
     if scenario.scripted_wrench:
         scripted = builder.AddNamedSystem(
@@ -188,12 +190,9 @@ def _add_ideal_body(
 def _add_proprioception(
     builder: DiagramBuilder, scenario: Scenario, walking
 ) -> tuple[OutputPort, OutputPort]:
-    """The drives' readings of the state and torques (``senses.proprioception``).
-
-    The exact plant state and commanded torques when the model is disabled. Seeded with
-    the scenario's seed. Only the momentum observer reads them: the locomotion controller
-    is wired to the plant state inside ``add_walking_robot``.
-    """
+    """The drives' readings (``senses.proprioception``, seeded with the scenario's seed) of
+    state and torques, or the exact ones. Only the observer reads them (the locomotion
+    controller is wired to the plant state inside ``add_walking_robot``)."""
     params = scenario.senses.proprioception
     if not params.enabled:
         return walking.state, walking.joint_torques

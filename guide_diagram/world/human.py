@@ -21,6 +21,16 @@ scripted stop v_des = (p_stop - p_H) / ``hold_time_constant`` (the user stands w
 stop began); braced on the legs, v_des is tracked with ``stop_time_constant`` then.
 While walking, a gait-frequency oscillation f_osc = A sin(2 pi f_g t) min(|v_H| / v_pref, 1)
 along the user's velocity rides on the handle force. The user starts at rest, hand at the grip.
+
+*The user feels the slope* (``feels_slope``, on by default; :mod:`grade_walking` has the
+measured relations and their sources). They walk on the terrain: their position is 3-D,
+z the terrain height under them (``terrain.height_at``). The grade theta they feel under
+their feet (the world's truth, along their walking direction: their velocity when faster
+than 0.1 m/s, else the handle's heading) scales their preferred speed by Tobler's hiking
+function, W(theta) / W(0) (0.59 at +8.5 deg, 0.84 at -8.5 deg). Downhill (the grade along
+the handle's heading theta_h < 0) they brake and lean on the handle: a push
+f_lean = min(``lean_gain`` m g sin(-theta_h), ``lean_max``) along the handle's heading on
+the grip, and -f_lean on themselves.
 """
 
 
@@ -32,7 +42,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from guide_diagram.validation import finite, in_range, positive, require
+from guide_diagram.validation import finite, in_range, non_negative, positive, require
+from guide_diagram.world.grade_walking import lean_force, tobler_speed_factor
+from guide_diagram.world.terrain import TerrainParams, height_at, slope_at
 
 HUMAN_EVENT_KINDS = ("stop", "hold_back", "pull_back")
 
@@ -80,6 +92,11 @@ class HumanParams:
     robot took up to 2.35 s to stop; with 0.05 s the hand force rose to 130 N and the
     robot, still pushed by the lagging low-passed estimate (eq. of Sec. V, 1 s time
     constant), rolled back at 0.11 m/s after stopping; 0.1 s rolls back at 0.08 m/s.
+
+    ``feels_slope``: the grade scales the preferred speed (Tobler) and downhill the user
+    pushes on the handle with ``lean_gain`` (fraction of the downhill component of their
+    weight) up to ``lean_max`` [N] (module docstring); False: the planar walker of before,
+    the same on any grade.
     """
 
     enabled: bool = True
@@ -96,6 +113,9 @@ class HumanParams:
     gait_frequency: float = 1.8
     oscillation_amplitude: float = 3.0
     period: float = 0.005
+    feels_slope: bool = True
+    lean_gain: float = 0.2
+    lean_max: float = 40.0
     events: list[HumanEvent] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -115,25 +135,50 @@ class HumanParams:
         in_range(self.oscillation_amplitude, 0.0, 100.0, f"{prefix}.oscillation_amplitude",
                  " N")
         require(self.period <= 0.05, f"{prefix}.period must be <= 0.05 s (got {self.period})")
+        require(isinstance(self.feels_slope, bool), f"{prefix}.feels_slope must be true or false")
+        in_range(self.lean_gain, 0.0, 1.0, f"{prefix}.lean_gain")
+        non_negative(self.lean_max, f"{prefix}.lean_max")
         for i, event in enumerate(self.events):
             event.validate(f"{prefix}.events[{i}]")
 
 
 
 
-#: Ranges [low, high] from which :func:`sample_participant` draws (uniform). The coupled
-#: user-admittance loop was swept on the ideal base: stiffer arms (> 450 N/m), longer delays
-#: (> 0.35 s) or a quicker walking response (pull_reference < 30 N, time constant < 1 s)
-#: give a sustained force oscillation of tens of newtons, so the ranges stay inside.
+#: Ranges [low, high] from which :func:`sample_participant` draws (uniform), wide enough
+#: for participants to disagree. Sources (orders of magnitude; the model is ours):
+#:
+#: - ``mass`` 55-100 kg: most of the adult population (anthropometric reference data, e.g.
+#:   NHANES: Fryar et al., Vital Health Stat 3(46), 2021: 10th-90th percentiles of men and
+#:   women together span about 55-105 kg).
+#: - ``preferred_speed`` 0.6-1.0 m/s (flat): blindfolded or visually impaired people walk
+#:   slower than the ~1.3 m/s of sighted adults (e.g. Hallemans et al., Gait & Posture
+#:   31:191, 2010, and the issue's 0.6-1.0 m/s for blindfolded walkers).
+#: - ``arm_stiffness`` 200-450 N/m and ``arm_damping`` 150-350 N s/m: the hand-to-body
+#:   impedance of a relaxed arm and trunk is some hundreds of N/m (endpoint stiffness:
+#:   Mussa-Ivaldi, Hogan & Bizzi, J. Neurosci. 5:2732, 1985; Perreault et al., J. Biomech.
+#:   34:1157, 2001); the damping lumps the whole body's and is our choice.
+#: - ``reaction_delay`` 0.15-0.35 s: reaction times to a haptic cue are 0.15-0.3 s
+#:   (simple to choice reactions).
+#: - ``pull_reference`` 30-60 N, ``walk_time_constant`` 1.0-2.0 s: how hard a pull asks
+#:   for the full speed and how quickly the user follows (ours).
+#: - ``lean_gain`` 0.05-0.35: the share of the downhill component of the weight taken on
+#:   the handle (ours; :mod:`grade_walking`).
+#: - ``gait_frequency`` 1.5-2.0 Hz (slow to normal cadence, 90-120 steps/min),
+#:   ``oscillation_amplitude`` 1.5-4.5 N (ours).
+#:
+#: Stability limits kept (swept on the ideal base: stiffer arms > 450 N/m, delays > 0.35 s
+#: or a quicker walking response, pull_reference < 30 N or time constant < 1 s, give a
+#: sustained force oscillation of tens of newtons): the ranges stop there.
 PARTICIPANT_RANGES: dict[str, tuple[float, float]] = {
-    "mass": (60.0, 90.0),
-    "preferred_speed": (0.75, 1.1),
-    "arm_stiffness": (250.0, 400.0),
-    "arm_damping": (200.0, 300.0),
-    "reaction_delay": (0.2, 0.35),
-    "pull_reference": (30.0, 45.0),
-    "walk_time_constant": (1.0, 1.5),
-    "gait_frequency": (1.6, 2.0),
+    "mass": (55.0, 100.0),
+    "preferred_speed": (0.6, 1.0),
+    "arm_stiffness": (200.0, 450.0),
+    "arm_damping": (150.0, 350.0),
+    "reaction_delay": (0.15, 0.35),
+    "pull_reference": (30.0, 60.0),
+    "walk_time_constant": (1.0, 2.0),
+    "lean_gain": (0.05, 0.35),
+    "gait_frequency": (1.5, 2.0),
     "oscillation_amplitude": (1.5, 4.5),
 }
 
@@ -215,6 +260,13 @@ def force_on_robot(
     return np.array([f[0], f[1], 0.0])
 
 
+def felt_grade(terrain: TerrainParams | None, p: np.ndarray, heading: float) -> float:
+    """Grade [rad] of the terrain at p = (x, y) along ``heading`` (0 without terrain)."""
+    if terrain is None:
+        return 0.0
+    return float(slope_at(terrain, p[0], p[1], heading))
+
+
 class HumanModel(LeafSystem):
     """The user: walker state, arm spring-damper on the grip, delayed reaction to the pull.
 
@@ -226,21 +278,28 @@ class HumanModel(LeafSystem):
         output_ports:
         - force
         - human_state
+        - human_velocity
+        - grade
 
     ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W (yaw: the handle's heading).
     ``force`` is the force of the hand on the grip in F_W (3, z = 0), computed at each
     update from the grip state and the new walker state and held for one period (a
     zero-order hold at 200 Hz: cheap, and with the arm damping over the robot's mass,
-    D dt / m = 0.02, far from any sampling instability); ``human_state`` = (x, y, v_x, v_y)
-    of the hand. Discrete at ``params.period`` (semi-implicit Euler), with the felt pull
-    kept in a ring buffer of reaction_delay / period samples (state, so runs are
-    deterministic and restartable).
+    D dt / m = 0.02, far from any sampling instability). ``human_state`` = (x, y, z): the
+    user's (hand's) position in F_W, z the terrain height under it (the ground the user
+    walks on; 0 without terrain); ``human_velocity`` = (v_x, v_y); ``grade`` the grade
+    felt along the walking direction [rad] (0 unless ``feels_slope``). Discrete at
+    ``params.period`` (semi-implicit Euler), with the felt pull kept in a ring buffer of
+    reaction_delay / period samples (state, so runs are deterministic and restartable).
+    ``terrain`` None: flat ground.
     """
 
-    def __init__(self, params: HumanParams, initial_position: ArrayLike) -> None:
+    def __init__(self, params: HumanParams, initial_position: ArrayLike,
+                 terrain: TerrainParams | None = None) -> None:
         super().__init__()
         params.validate()
         self._params = params
+        self._terrain = terrain
         self._dt = params.period
         self._delay_samples = int(round(params.reaction_delay / params.period))
         p0 = np.asarray(initial_position, dtype=float)[:2]
@@ -252,9 +311,22 @@ class HumanModel(LeafSystem):
         self._anchor_index = self.DeclareDiscreteState(3)
         # The force on the grip, computed at each update and held until the next.
         self._force_index = self.DeclareDiscreteState(3)
+        # (x, y, z) and the felt grade, updated with the walker.
+        self._position_index = self.DeclareDiscreteState(
+            BasicVector([p0[0], p0[1], self._height(p0)]))
+        self._grade_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         self.DeclareStateOutputPort("force", self._force_index)
-        self.DeclareStateOutputPort("human_state", self._walker_index)
+        self.DeclareStateOutputPort("human_state", self._position_index)
+        self.DeclareVectorOutputPort(
+            "human_velocity", 2,
+            lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._walker_index).get_value()[2:4]),
+            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("grade", self._grade_index)
+
+    def _height(self, p: np.ndarray) -> float:
+        return 0.0 if self._terrain is None else float(height_at(self._terrain, p[0], p[1]))
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
         p = self._params
@@ -277,6 +349,16 @@ class HumanModel(LeafSystem):
         else:
             felt = pull_now
 
+        # The grade under the feet: along the walking direction (the handle's when slow).
+        speed = math.hypot(v_H[0], v_H[1])
+        heading = math.atan2(v_H[1], v_H[0]) if speed > 0.1 else grip[4]
+        grade = felt_grade(self._terrain, p_H, heading) if p.feels_slope else 0.0
+        handle = np.array([math.cos(grip[4]), math.sin(grip[4])])
+        lean = np.zeros(2)
+        if p.feels_slope and self._terrain is not None:
+            grade_handle = felt_grade(self._terrain, p_H, grip[4])
+            lean = lean_force(p.mass, grade_handle, p.lean_gain, p.lean_max) * handle
+
         planted, factor = walking_mode(p, t)
         anchor = context.get_discrete_state(self._anchor_index).get_value()
         if planted and factor == 0.0:
@@ -288,15 +370,18 @@ class HumanModel(LeafSystem):
         else:
             if anchor[2] > 0.5:
                 state.get_mutable_vector(self._anchor_index).SetAtIndex(2, 0.0)
-            v_des = desired_velocity(felt, p, factor)
+            v_des = desired_velocity(felt, p, factor) * tobler_speed_factor(grade)
         tau = p.stop_time_constant if planted else p.walk_time_constant
-        a = f_arm / p.mass + (v_des - v_H) / tau
+        a = (f_arm - lean) / p.mass + (v_des - v_H) / tau
         v_next = v_H + self._dt * a
         p_next = p_H + self._dt * v_next
         state.get_mutable_vector(self._walker_index).SetFromVector(
             [p_next[0], p_next[1], v_next[0], v_next[1]]
         )
-        state.get_mutable_vector(self._force_index).SetFromVector(
-            force_on_robot(grip, np.array([p_next[0], p_next[1], v_next[0], v_next[1]]), p,
+        state.get_mutable_vector(self._position_index).SetFromVector(
+            [p_next[0], p_next[1], self._height(p_next)])
+        state.get_mutable_vector(self._grade_index).SetAtIndex(0, grade)
+        f = force_on_robot(grip, np.array([p_next[0], p_next[1], v_next[0], v_next[1]]), p,
                            t + self._dt)
-        )
+        f[:2] += lean
+        state.get_mutable_vector(self._force_index).SetFromVector(f)

@@ -144,7 +144,7 @@ def check_logs(logs: dict, duration: float, extra_n3=(), extra=None) -> None:
 def test_ideal_run_with_user_logs_the_design_keys(tmp_path):
     logs, summary = run(load_scenario("study-test-4", overrides=IDEAL_WITH_USER),
                         duration=1.5, out_dir=tmp_path)
-    check_logs(logs, 1.5, extra_n3=("f_grip",), extra={"p_H": 4})
+    check_logs(logs, 1.5, extra_n3=("f_grip", "p_H"), extra={"v_H": 2})
     assert not logs["fell"] and not summary["fell"]
     with np.load(tmp_path / "log.npz") as saved:
         for key in KEYS_N3 + KEYS_N + ("fell", "p_H", "f_grip"):
@@ -158,7 +158,7 @@ def test_ideal_run_with_user_logs_the_design_keys(tmp_path):
 def test_trot_run_with_user_does_not_fall_and_logs_at_100_hz(tmp_path):
     """About 20 s of wall time here: 2 s of the walking robot with camera, observer, user."""
     logs, summary = run(load_scenario("stop-force", overrides=TROT_WITH_USER), duration=2.0)
-    check_logs(logs, 2.0, extra_n3=("f_grip", "w_raw"), extra={"p_H": 4, "stance": 4})
+    check_logs(logs, 2.0, extra_n3=("f_grip", "w_raw"), extra={"p_H": 3, "v_H": 2, "stance": 4})
     assert not logs["fell"] and not summary["fell"]
     # It walks off along the path, the user following behind the grip.
     assert logs["p_B"][-1, 0] > 0.3

@@ -241,8 +241,10 @@ def _human_with_grip(params: HumanParams, grip_source: LeafSystem, p0=(0.0, 0.0)
     context = human.GetMyContextFromRoot(simulator.get_context())
 
     def state_at(t: float) -> np.ndarray:
+        """(x, y, v_x, v_y) of the walker at t."""
         simulator.AdvanceTo(t)
-        return human.GetOutputPort("human_state").Eval(context).copy()
+        return np.r_[human.GetOutputPort("human_state").Eval(context)[:2],
+                     human.GetOutputPort("human_velocity").Eval(context)]
 
     return human, simulator, state_at
 
@@ -252,23 +254,26 @@ def test_system_ports_initial_state_and_held_force():
     human = HumanModel(p, [2.0, -1.0, 0.3])  # a pose (x, y, yaw) is accepted: x, y used
     assert human.GetInputPort("grip_state").size() == _grip_size() >= 4
     assert human.GetOutputPort("force").size() == 3
-    assert human.GetOutputPort("human_state").size() == 4
+    assert human.GetOutputPort("human_state").size() == 3  # x, y, z (terrain height)
+    assert human.GetOutputPort("human_velocity").size() == 2
     ctx = human.CreateDefaultContext()
     grip = _grip(2.1, -1.0, 0.3, 0.0, 0.0)[:_grip_size()]
     human.GetInputPort("grip_state").FixValue(ctx, grip)
     np.testing.assert_array_equal(human.GetOutputPort("human_state").Eval(ctx),
-                                  [2.0, -1.0, 0.0, 0.0])
+                                  [2.0, -1.0, 0.0])
+    np.testing.assert_array_equal(human.GetOutputPort("human_velocity").Eval(ctx), [0.0, 0.0])
     # The force is state, zero before the first update ...
     np.testing.assert_array_equal(human.GetOutputPort("force").Eval(ctx), np.zeros(3))
     grip_port = human.GetInputPort("grip_state").get_index()
-    for name in ("force", "human_state"):
+    for name in ("force", "human_state", "human_velocity", "grade"):
         assert not human.HasDirectFeedthrough(grip_port, human.GetOutputPort(name).get_index())
     # ... and after one update it is the force law at the new walker state.
     from pydrake.systems.analysis import Simulator
 
     simulator = Simulator(human, ctx)
     simulator.AdvanceTo(p.period / 2)  # the update at t = 0
-    walker = human.GetOutputPort("human_state").Eval(ctx)
+    walker = np.r_[human.GetOutputPort("human_state").Eval(ctx)[:2],
+                   human.GetOutputPort("human_velocity").Eval(ctx)]
     np.testing.assert_allclose(
         human.GetOutputPort("force").Eval(ctx),
         force_on_robot(grip, walker, p, p.period), rtol=1e-15)
@@ -517,7 +522,7 @@ def test_closed_loop_robot_stops_with_the_user_and_resumes(user_stop_run):
     assert np.mean(speed[(t > 10.0) & (t < 12.0)]) > 0.3  # walking again
     # The user (hand state) slows down while stopped (held near the spot where the stop
     # began), and walks before and after.
-    hand_speed = np.linalg.norm(logs["p_H"][:, 2:], axis=1)
+    hand_speed = np.linalg.norm(logs["v_H"], axis=1)
     walking = np.mean(hand_speed[(t > 3.0) & (t < 5.0)])
     assert walking > 0.3
     assert np.max(hand_speed[(t > 7.0) & (t < 8.0)]) < 0.3 * walking
@@ -551,3 +556,73 @@ def test_study_trial_on_the_ideal_base_stop_and_resume(test):
     assert summary["resume_time"] is not None and math.isfinite(summary["resume_time"])
     t = logs["t"]
     assert np.mean(along_path_velocity(logs)[(t > 25.0)]) > 0.2
+
+
+# ---------------------------------------------------------------- the user on the terrain
+
+
+def _ramp_user(yaw: float, feels_slope: bool = True, reach: float = 0.4, **kw):
+    """A user pulled hard along ``yaw`` on the middle of the playground's uphill."""
+    from guide_diagram.world.terrain import TerrainParams, height_at, slope_sections
+
+    terrain = TerrainParams(layout="playground")
+    x0, x1 = slope_sections(terrain)["ramp_up_constant"]
+    p0 = np.array([(x0 + x1) / 2, 0.0])
+    p = HumanParams(oscillation_amplitude=0.0, feels_slope=feels_slope, **kw)
+    grip = p0 + reach * np.array([math.cos(yaw), math.sin(yaw)])
+    builder = DiagramBuilder()
+    human = builder.AddSystem(HumanModel(p, p0, terrain))
+    source = builder.AddSystem(_constant_grip(*grip, yaw))
+    builder.Connect(source.get_output_port(), human.GetInputPort("grip_state"))
+    return human, builder.Build(), terrain, p0, height_at
+
+
+def test_human_state_is_on_the_terrain_and_the_grade_is_felt():
+    human, diagram, terrain, p0, height_at = _ramp_user(0.0)
+    ctx = diagram.CreateDefaultContext()
+    hc = human.GetMyContextFromRoot(ctx)
+    x, y, z = human.GetOutputPort("human_state").Eval(hc)
+    assert z == pytest.approx(height_at(terrain, x, y)) and z > 0.1
+    from pydrake.systems.analysis import Simulator
+
+    sim = Simulator(diagram, ctx)
+    sim.AdvanceTo(0.1)
+    x, y, z = human.GetOutputPort("human_state").Eval(hc)
+    assert z == pytest.approx(height_at(terrain, x, y))
+    assert human.GetOutputPort("grade").Eval(hc)[0] == pytest.approx(math.radians(8.5),
+                                                                       abs=1e-3)
+
+
+def test_uphill_the_user_walks_at_tobler_speed_and_downhill_leans_on_the_handle():
+    """Immovable walker: the walking law alone; up- and downhill versus a planar user."""
+    from pydrake.systems.analysis import Simulator
+
+    from guide_diagram.world.grade_walking import G, tobler_speed_factor
+
+    def run(yaw, feels, t_end=8.0, **kw):
+        human, diagram, *_ = _ramp_user(yaw, feels, reach=50.0, mass=IMMOVABLE,
+                                        pull_reference=1.0, **kw)
+        sim = Simulator(diagram)
+        sim.AdvanceTo(t_end)
+        hc = human.GetMyContextFromRoot(sim.get_context())
+        v = human.GetOutputPort("human_velocity").Eval(hc)
+        f = human.GetOutputPort("force").Eval(hc)
+        return float(np.hypot(*v)), f
+
+    v_pref = HumanParams().preferred_speed
+    assert run(0.0, False, lean_gain=0.0)[0] == pytest.approx(v_pref, rel=2e-3)
+    v_up = run(0.0, True, lean_gain=0.0)[0]
+    v_down = run(math.pi, True, lean_gain=0.0)[0]
+    assert v_up == pytest.approx(v_pref * tobler_speed_factor(math.radians(8.5)), rel=2e-3)
+    assert v_down == pytest.approx(v_pref * tobler_speed_factor(math.radians(-8.5)), rel=2e-3)
+    # After the first update (the walker still at rest): no lean uphill; downhill a push
+    # along the handle (-x here) of lean_gain m g sin(8.5 deg), at most lean_max.
+    t1 = HumanParams().period / 2
+    f_planar = run(0.0, False, t1)[1]
+    np.testing.assert_allclose(run(0.0, True, t1, lean_gain=0.2)[1], f_planar, atol=1e-6)
+    f_planar_down = run(math.pi, False, t1)[1]
+    lean = 0.2 * 80.0 * G * math.sin(math.radians(8.5))
+    f_down = run(math.pi, True, t1, lean_gain=0.2 * 80.0 / IMMOVABLE)[1]
+    np.testing.assert_allclose(f_down[:2] - f_planar_down[:2], [-lean, 0.0], atol=1e-6)
+    f_capped = run(math.pi, True, t1, lean_gain=0.2 * 80.0 / IMMOVABLE, lean_max=10.0)[1]
+    np.testing.assert_allclose(f_capped[:2] - f_planar_down[:2], [-10.0, 0.0], atol=1e-6)
