@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from guide_diagram.evaluation.trial_metrics import trial_metrics
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.planar import rotate_xy
 
@@ -175,6 +176,12 @@ def summarize(
     }
     summary.update(generic_metrics(built, logs))
     summary.update(user_stop_metrics(built, logs))
+    # The objective proxies (evaluation.trial_metrics); their stop_time is censored at
+    # the user's resume when the robot has not stopped by then.
+    human = scenario.human
+    stops = [(e.start, e.start + e.duration) for e in human.events
+             if human.enabled and e.kind == "stop"]
+    summary.update(trial_metrics(logs, built.path, stops, along_path_velocity(logs)))
     if scenario.scripted_wrench:
         summary["stop_force"] = stop_force_metrics(built, logs)
     return summary

@@ -3,8 +3,10 @@
 A study CSV has one row per (subject, test) with the columns :data:`CSV_COLUMNS`:
 ``subject`` (any non-empty id), ``test`` (1–9, the tests of Table I), the five
 questionnaire answers :data:`LIKERT_METRICS` (integers 1–5) and ``interaction`` (the
-trial's mean handle-force norm, N). Other columns are ignored, so the ``trials.csv`` of a
-simulated study reads as study data. Every subject needs all nine tests.
+trial's mean handle-force norm, N); the columns :data:`OBJECTIVE_METRICS` (non-negative
+numbers, e.g. ``peak_force``) are optional. Other columns are ignored, so the
+``trials.csv`` of a simulated study reads as study data. Every subject needs all nine
+tests.
 
 Choices where the paper is silent:
 
@@ -29,6 +31,15 @@ LIKERT_METRICS: tuple[str, ...] = (
     "control", "fatigue", "safety", "aggressiveness", "frustration",
 )
 METRICS: tuple[str, ...] = (*LIKERT_METRICS, "interaction")
+#: Objective per-trial measures of a simulated study besides ``interaction``
+#: (:mod:`guide_diagram.evaluation.trial_metrics`: proxies of the questionnaire, not
+#: answers to it). Optional columns: absent or empty, a metric is skipped.
+OBJECTIVE_METRICS: tuple[str, ...] = (
+    "interaction_walking", "interaction_stopped", "peak_force", "user_path_error_mean",
+    "user_path_error_max", "stop_time", "stop_distance", "force_rate_rms", "user_work",
+)
+#: Every metric ``study analyze`` treats (Friedman, W, post-hoc, tables, boxplots).
+ALL_METRICS: tuple[str, ...] = (*METRICS, *OBJECTIVE_METRICS)
 CSV_COLUMNS: tuple[str, ...] = ("subject", "test", *METRICS)
 
 
@@ -75,7 +86,7 @@ def _parse_metric(path: str, line: int, metric: str, text: str) -> float:
         value = math.nan
     if not math.isfinite(value) or value < 0.0:
         raise _cell_error(
-            path, line, metric, f"interaction must be a finite number >= 0 (N), got {text!r}"
+            path, line, metric, f"{metric} must be a finite number >= 0, got {text!r}"
         )
     return value
 
@@ -160,7 +171,9 @@ def _incomplete_subjects(
             )
         if missing:
             reasons[s] = f"missing test(s) {missing}"
-    for metric in METRICS:
+    for metric in ALL_METRICS:
+        if metric not in columns:
+            continue
         empty = sorted(
             (line, s) for (s, _), (line, f) in cells.items() if _is_missing(f[columns[metric]])
         )
@@ -221,24 +234,28 @@ def load_study_csv(path: str | Path, drop_incomplete: bool = False) -> StudyData
         )
     kept_cells = {key: v for key, v in cells.items() if key[0] in kept}
     values = {}
-    for metric in METRICS:
+    for metric in ALL_METRICS:
+        if metric not in col:
+            continue
         matrix = _metric_matrix(path, metric, col[metric], kept, kept_cells)
         if matrix is not None:
             values[metric] = matrix
     if not values:
-        raise ValueError(f"{path}: every metric column {list(METRICS)} is empty")
+        raise ValueError(f"{path}: every metric column {list(ALL_METRICS)} is empty")
     return StudyData(tuple(kept), values, path, dropped)
 
 
 def write_study_csv(data: StudyData, path: str | Path) -> None:
-    """Write ``data`` in the study CSV format; absent metrics become empty columns."""
+    """Write ``data`` in the study CSV format; absent metrics of :data:`METRICS` become
+    empty columns, objective metrics present follow them."""
+    metrics = [*METRICS, *(m for m in OBJECTIVE_METRICS if m in data.values)]
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(CSV_COLUMNS)
+        writer.writerow([*CSV_COLUMNS, *metrics[len(METRICS):]])
         for i, s in enumerate(data.subjects):
             for t in range(1, 10):
                 row: list[str | int] = [s, t]
-                for m in METRICS:
+                for m in metrics:
                     if m not in data.values:
                         row.append("")
                     elif m in LIKERT_METRICS:

@@ -37,7 +37,14 @@ LEVEL_NAMES = {
     "stiffness": ("incr. downhill", "constant", "incr. uphill"),
     "damping": ("incr. downhill", "constant", "incr. uphill"),
 }
-METRIC_UNITS = {"interaction": "mean |f| (N)"}
+METRIC_UNITS = {
+    "interaction": "mean |f| (N)", "interaction_walking": "mean |f| walking (N)",
+    "interaction_stopped": "mean |f| stopped (N)", "peak_force": "peak |f| (N)",
+    "user_path_error_mean": "mean user path error (m)",
+    "user_path_error_max": "max user path error (m)", "stop_time": "stop time (s)",
+    "stop_distance": "stop distance (m)", "force_rate_rms": "RMS |df/dt| (N/s)",
+    "user_work": "work on the user (J)",
+}
 
 
 def _json_safe(obj: object) -> object:

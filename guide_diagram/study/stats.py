@@ -61,7 +61,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from guide_diagram.study.data import METRICS, StudyData, load_study_csv
+from guide_diagram.study.data import ALL_METRICS, StudyData, load_study_csv
 from guide_diagram.study.design import FACTORS, N_LEVELS, StudyTest, l9_design, level_labels
 
 SIGNIFICANCE = 0.05
@@ -172,7 +172,7 @@ def analyze_data(data: StudyData) -> dict:
             f: friedman_table(level_means(data.values[metric], f)).to_dict(level_labels(f))
             for f in FACTORS
         }
-        for metric in METRICS if metric in data.values
+        for metric in ALL_METRICS if metric in data.values
     }
 
 

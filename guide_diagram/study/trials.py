@@ -19,12 +19,15 @@ Rows
 ----
 :data:`TRIAL_COLUMNS`: the study CSV columns (:data:`~guide_diagram.study.data.CSV_COLUMNS`;
 questionnaire columns empty, ``interaction`` = the trial's mean handle-force norm [N],
-what the paper measured), the levels and policies for readability, then the objective
-extras of the run's summary. Choices made here:
+what the paper measured), the objective proxies ``study analyze`` treats like it
+(:data:`~guide_diagram.study.data.OBJECTIVE_METRICS`, from
+:mod:`guide_diagram.evaluation.trial_metrics`), the levels and policies for readability,
+then the other extras of the run's summary. Choices made here:
 
 * A trial whose robot fell gets ``fell = true``, an empty ``error`` and an empty
   ``interaction`` (the mean force of a fallen run is not comparable with that of a
-  guided one); its other measures are those up to the fall. ``study analyze
+  guided one, and so are the objective proxies); its other measures are those up to
+  the fall. ``study analyze
   --drop-incomplete`` then leaves that participant out.
 * A trial that raised gets its message in ``error`` and empty measures (a worker that
   died is handled by :mod:`guide_diagram.study.executor`).
@@ -56,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from guide_diagram.study.data import CSV_COLUMNS
+from guide_diagram.study.data import CSV_COLUMNS, OBJECTIVE_METRICS
 from guide_diagram.study.design import StudyTest, design_tests
 
 LOCOMOTIONS: tuple[str, ...] = ("trot", "ideal")
@@ -70,15 +73,17 @@ LEVEL_COLUMNS: tuple[str, ...] = (
 )
 OBJECTIVE_COLUMNS: tuple[str, ...] = (
     "max_force", "tracking_error_mean", "tracking_error_max", "time_to_complete",
-    "completed", "fell", "stop_time", "resume_time", "simulated_time", "wall_time_s",
+    "completed", "fell", "stop_censored", "resume_time", "simulated_time", "wall_time_s",
     "trial_time_s", "trial_cpu_s", "trial_seed", "worker", "worker_max_rss_mb", "error",
 )
-#: Column order of ``trials.csv``.
-TRIAL_COLUMNS: tuple[str, ...] = (*CSV_COLUMNS, *LEVEL_COLUMNS, *OBJECTIVE_COLUMNS)
+#: Column order of ``trials.csv``: the study CSV's, the objective metrics ``study analyze``
+#: treats like the questionnaire's, the levels, then the run's other measures.
+TRIAL_COLUMNS: tuple[str, ...] = (
+    *CSV_COLUMNS, *OBJECTIVE_METRICS, *LEVEL_COLUMNS, *OBJECTIVE_COLUMNS)
 #: Summary entries copied to the row as they are (numbers, None -> empty).
 _SUMMARY_KEYS: tuple[str, ...] = (
     "max_force", "tracking_error_mean", "tracking_error_max", "time_to_complete",
-    "completed", "fell", "stop_time", "resume_time", "simulated_time", "wall_time_s",
+    "completed", "fell", "stop_censored", "resume_time", "simulated_time", "wall_time_s",
 )
 
 
@@ -196,7 +201,8 @@ def summary_row(spec: TrialSpec, summary: dict) -> dict[str, object]:
     for key in _SUMMARY_KEYS:
         row[key] = summary.get(key)
     row["fell"] = bool(summary.get("fell", False))
-    row["interaction"] = None if row["fell"] else summary["interaction"]
+    for metric in ("interaction", *OBJECTIVE_METRICS):
+        row[metric] = None if row["fell"] else summary.get(metric)
     row["error"] = ""
     return row
 
