@@ -198,3 +198,26 @@ def test_write_study_csv_round_trips_and_leaves_absent_metrics_empty(tmp_path):
     assert loaded.subjects == ("a", "b") and set(loaded.values) == set(values)
     np.testing.assert_array_equal(loaded.values["control"], values["control"])
     np.testing.assert_allclose(loaded.values["interaction"], values["interaction"], atol=1e-6)
+
+
+def test_objective_metrics_are_optional_columns_analyzed_like_the_questionnaire(tmp_path):
+    rows = _rows(4)
+    rng = np.random.default_rng(1)
+    for r in rows:
+        r["peak_force"] = f"{rng.uniform(20, 90):.3f}"
+        r["stop_time"] = f"{rng.uniform(0.5, 2.0):.3f}"
+    path = _write(tmp_path, rows, (*study_data.CSV_COLUMNS, "peak_force", "stop_time",
+                                   "user_work"))  # user_work entirely empty: skipped
+    data = study_data.load_study_csv(path)
+    assert set(data.values) == {*study_data.METRICS, "peak_force", "stop_time"}
+    result = study_stats.analyze_data(data)
+    assert set(result) == set(data.values)
+    assert set(result["peak_force"]) == set(study_design.FACTORS)
+    out = tmp_path / "again.csv"
+    study_data.write_study_csv(data, out)
+    again = study_data.load_study_csv(out)
+    np.testing.assert_allclose(again.values["stop_time"], data.values["stop_time"], atol=1e-6)
+    rows[3]["peak_force"] = "-1"
+    bad = _write(tmp_path, rows, (*study_data.CSV_COLUMNS, "peak_force"))
+    with pytest.raises(ValueError, match=r"column 'peak_force': peak_force must be a finite"):
+        study_data.load_study_csv(bad)

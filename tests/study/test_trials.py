@@ -65,6 +65,22 @@ def test_fallen_and_failed_rows():
         study_trials.format_row({"subject": "S01", "colour": 1})
 
 
+def test_rows_carry_the_objective_proxies():
+    from guide_diagram.study.data import OBJECTIVE_METRICS
+
+    spec = study_trials.trial_specs("l9", 1, 0, "ideal", None)[0]
+    summary = {"interaction": 12.0, "fell": False, "stop_censored": True,
+               **{m: float(i) for i, m in enumerate(OBJECTIVE_METRICS)}}
+    cells = dict(zip(study_trials.TRIAL_COLUMNS,
+                     study_trials.format_row(study_trials.summary_row(spec, summary)),
+                     strict=True))
+    assert [cells[m] for m in OBJECTIVE_METRICS] == [
+        repr(float(i)) for i in range(len(OBJECTIVE_METRICS))]
+    assert cells["stop_censored"] == "true"
+    fallen = study_trials.summary_row(spec, {**summary, "fell": True})
+    assert all(fallen[m] is None for m in OBJECTIVE_METRICS)
+
+
 def test_subject_ids_and_trial_seeds():
     assert [study_trials.subject_id(p) for p in (1, 12, 123)] == ["S01", "S12", "S123"]
     seed = study_trials.trial_seed(0, 1, 4)
