@@ -38,6 +38,7 @@ value, which ``DepthImageToPointCloud`` turns into non-finite points). ``enabled
 hands the exact rendered depth through (no system is added).
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -86,43 +87,59 @@ class DepthSensesParams:
         return self.rms_at_2m * 2.0 * (np.asarray(z) / 2.0) ** 2
 
 
+@functools.lru_cache(maxsize=8)
+def _rays(width: int, height: int, fx: float, fy: float, cx: float, cy: float):
+    """Per-pixel ray (u, v, 1) components and |ray| (float32), cached per intrinsics."""
+    u = ((np.arange(width) - cx) / fx).astype(np.float32)
+    v = ((np.arange(height) - cy) / fy).astype(np.float32)
+    U, V = np.meshgrid(u, v)
+    return U, V, np.sqrt(U * U + V * V + np.float32(1.0))
+
+
+def _difference(c: np.ndarray, axis: int) -> np.ndarray:
+    """Central differences along ``axis`` (one-sided at the borders), not divided by the
+    spacing (only the normal's direction is used)."""
+    c = c if axis == 1 else c.T
+    out = np.empty_like(c)
+    out[:, 1:-1] = c[:, 2:] - c[:, :-2]
+    out[:, 0] = c[:, 1] - c[:, 0]
+    out[:, -1] = c[:, -1] - c[:, -2]
+    return out if axis == 1 else out.T
+
+
 def valid_mask(z: np.ndarray, info: CameraInfo, params: DepthSensesParams) -> np.ndarray:
     """Pixels of the exact depth image ``z`` (H x W, m) a stereo camera returns depth for.
 
     Invalid: no rendered depth (0 or inf), grazing incidence (> ``max_incidence``), next
-    to a depth edge (relative jump > ``edge_jump`` or a neighbour without depth).
+    to a depth edge (relative jump to a 4-neighbour > ``edge_jump`` times the pixel's
+    depth, or a neighbour without depth). The normal is the cross product of the central
+    differences of the deprojected points along the rows and columns.
     """
-    z = np.asarray(z, float)
+    z = np.asarray(z, np.float32)
     has_depth = np.isfinite(z) & (z > 0.0)
     ok = has_depth.copy()
-    zz = np.where(has_depth, z, np.nan)
+    zz = np.where(has_depth, z, np.float32(np.nan))
     if params.edge_jump > 0.0:
+        e = np.float32(params.edge_jump)
         for axis in (0, 1):
-            for shift in (1, -1):
-                nb = np.roll(zz, shift, axis=axis)
-                # np.roll wraps around: the image border has no neighbour there.
-                edge = slice(0, 1) if shift == 1 else slice(-1, None)
-                if axis == 0:
-                    nb[edge, :] = zz[edge, :]
-                else:
-                    nb[:, edge] = zz[:, edge]
-                with np.errstate(invalid="ignore"):
-                    jump = np.abs(nb - zz) > params.edge_jump * zz
-                ok &= ~(jump | np.isnan(nb))
+            d = np.abs(np.diff(zz, axis=axis))  # nan next to a pixel without depth
+            first = [slice(None)] * 2
+            second = [slice(None)] * 2
+            first[axis], second[axis] = slice(None, -1), slice(1, None)
+            with np.errstate(invalid="ignore"):
+                ok[tuple(first)] &= d <= e * zz[tuple(first)]
+                ok[tuple(second)] &= d <= e * zz[tuple(second)]
     if params.max_incidence < math.pi / 2:
-        h, w = z.shape
-        u = (np.arange(w) - info.center_x()) / info.focal_x()
-        v = (np.arange(h) - info.center_y()) / info.focal_y()
-        U, V = np.meshgrid(u, v)
-        P = np.stack([U * zz, V * zz, zz], axis=-1)  # camera frame points (m)
-        du = np.gradient(P, axis=1)
-        dv = np.gradient(P, axis=0)
-        n = np.cross(du, dv)
-        ray = np.stack([U, V, np.ones_like(U)], axis=-1)
+        U, V, norm_ray = _rays(info.width(), info.height(), info.focal_x(), info.focal_y(),
+                               info.center_x(), info.center_y())
+        X, Y = U * zz, V * zz
+        ax, ay, az = (_difference(c, 1) for c in (X, Y, zz))
+        bx, by, bz = (_difference(c, 0) for c in (X, Y, zz))
+        nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
         with np.errstate(invalid="ignore", divide="ignore"):
-            cos_inc = np.abs(np.sum(n * ray, axis=-1)) / (
-                np.linalg.norm(n, axis=-1) * np.linalg.norm(ray, axis=-1))
-            ok &= cos_inc >= math.cos(params.max_incidence)
+            cos_inc = np.abs(nx * U + ny * V + nz) / (
+                np.sqrt(nx * nx + ny * ny + nz * nz) * norm_ray)
+            ok &= cos_inc >= np.float32(math.cos(params.max_incidence))
     return ok
 
 
@@ -133,8 +150,8 @@ def sense_depth(
     z = np.asarray(z, np.float32)
     ok = valid_mask(z, info, params)
     z_ok = np.where(ok, z, np.float32(0.0))
-    noisy = z_ok + params.sigma(z_ok).astype(np.float32) * rng.standard_normal(
-        z.shape, np.float32)
+    sigma = np.float32(params.rms_at_2m * 0.5) * z_ok * z_ok  # rms_at_2m * 2 m * (z / 2)^2
+    noisy = z_ok + sigma * rng.standard_normal(z.shape, np.float32)
     if params.quantization > 0.0:
         q = np.float32(params.quantization)
         noisy = np.round(noisy / q) * q

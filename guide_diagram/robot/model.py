@@ -156,11 +156,18 @@ class PlantParams:
         contact_model: ``point`` (the default: foot spheres on the terrain boxes).
         discrete_contact_approximation: ``sap`` (the default; TAMSI ignores the
             ``PdControllerGains`` of the standing benchmarks and is deprecated).
+        model_mismatch: an unmodelled payload on the simulated robot, as a fraction of the
+            model's mass (0.05: 2.6 kg on the 52.1 kg robot, a battery or a bag more than
+            the model knows): a solid box (0.3 x 0.2 x 0.1 m) welded on top of the torso
+            (:data:`PAYLOAD_POSE_B`), adding mass and base inertia. The momentum observer
+            and the admittance keep the nominal model; the locomotion controller is given
+            the simulated plant (it sees the payload). 0 (default): no mismatch.
     """
 
     time_step: float = 1e-3
     contact_model: str = "point"
     discrete_contact_approximation: str = "sap"
+    model_mismatch: float = 0.0
 
     def __post_init__(self) -> None:
         self.validate()
@@ -173,6 +180,7 @@ class PlantParams:
         require(self.discrete_contact_approximation in CONTACT_APPROXIMATIONS,
                 f"{prefix}.discrete_contact_approximation must be one of "
                 f"{CONTACT_APPROXIMATIONS} (got {self.discrete_contact_approximation!r})")
+        in_range(self.model_mismatch, 0.0, 0.5, f"{prefix}.model_mismatch")
 
 
 def add_plant(
@@ -204,6 +212,8 @@ def add_plant(
     )
     plant, scene_graph = AddMultibodyPlant(config, builder)
     model = add_guide_dog(plant)
+    if params.model_mismatch > 0.0:
+        add_payload(plant, model, params.model_mismatch * mass_and_inertia_zz()[0])
     if terrain is None:
         add_flat_ground(plant)
     else:
@@ -262,6 +272,29 @@ def hide_robot_from_perception(
             continue
         for geometry_id in inspector.GetGeometries(frame_id, Role.kPerception):
             scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
+
+
+#: Pose of the payload's centre in the base frame (on top of the torso) [m].
+PAYLOAD_POSE_B = RigidTransform([0.0, 0.0, 0.12])
+PAYLOAD_SIZE = (0.3, 0.2, 0.1)
+
+
+def add_payload(plant: MultibodyPlant, model: ModelInstanceIndex, mass: float) -> None:
+    """Welds a solid box of ``mass`` kg (body ``payload``) to the base at PAYLOAD_POSE_B."""
+    from pydrake.multibody.tree import SpatialInertia
+
+    inertia = SpatialInertia.SolidBoxWithMass(mass, *PAYLOAD_SIZE)
+    body = plant.AddRigidBody("payload", model, inertia)
+    plant.WeldFrames(plant.GetFrameByName(BASE_BODY, model), body.body_frame(), PAYLOAD_POSE_B)
+
+
+def nominal_model_plant(time_step: float = 1e-3) -> MultibodyPlant:
+    """The robot as its estimators know it: the nominal model alone (no terrain, no
+    payload, no scene graph), finalized; same state layout as the simulated plant."""
+    plant = MultibodyPlant(time_step)
+    add_guide_dog(plant)
+    plant.Finalize()
+    return plant
 
 
 @functools.cache

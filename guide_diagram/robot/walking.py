@@ -83,6 +83,7 @@ def add_walking_robot(
     params: TrotParams | None = None,
     time_step: float = 1e-3,
     start_pose: Sequence[float] = (0.0, 0.0, 0.0),
+    plant_params: robot.PlantParams | None = None,
 ) -> WalkingRobot:
     """Adds plant + terrain + locomotion controller to ``builder`` and wires the loop.
 
@@ -92,12 +93,15 @@ def add_walking_robot(
         time_step: plant period (s).
         start_pose: (x, y, yaw) standing start in F_W; the base is put at the nominal height
             above the terrain there.
+        plant_params: the plant's settings (``Scenario.plant``; ``time_step`` is then
+            ignored), e.g. its ``model_mismatch``.
 
     Returns:
         the :class:`WalkingRobot`; its ``velocity_command`` and ``applied_spatial_force``
         inputs are left unconnected.
     """
-    plant, scene_graph, model = robot.add_plant(builder, time_step=time_step, terrain=terrain)
+    plant, scene_graph, model = robot.add_plant(builder, time_step=time_step, terrain=terrain,
+                                                params=plant_params)
     x, y, yaw = (float(v) for v in start_pose)
     robot.set_default_standing_pose(
         plant, model, x=x, y=y, yaw=yaw, ground_z=_ground_height(terrain, x, y)

@@ -19,19 +19,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import (
-    Meshcat,
-    SceneGraph,
-)
+from pydrake.geometry import Meshcat, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import (
-    Adder,
-    ConstantVectorSource,
-    LogVectorOutput,
-    VectorLogSink,
-)
+from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, VectorLogSink
 
 from guide_diagram.control.admittance import AdmittanceParams, VariableAdmittance
 from guide_diagram.control.path import Path
@@ -50,7 +42,12 @@ from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
-from guide_diagram.robot.model import CAMERA_FRAME, hide_robot_from_perception, mass_and_inertia_zz
+from guide_diagram.robot.model import (
+    CAMERA_FRAME,
+    hide_robot_from_perception,
+    mass_and_inertia_zz,
+    nominal_model_plant,
+)
 from guide_diagram.robot.proprioception import Proprioception
 from guide_diagram.robot.walking import add_walking_robot
 from guide_diagram.sim.scenario import Scenario
@@ -208,7 +205,8 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
-    walking = add_walking_robot(builder, scenario.terrain, start_pose=scenario.start_pose)
+    walking = add_walking_robot(builder, scenario.terrain, start_pose=scenario.start_pose,
+                                plant_params=scenario.plant)
     plant, model = walking.plant, walking.model
     builder.Connect(command, walking.velocity_command)
     base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))
@@ -232,8 +230,9 @@ def _add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputP
     builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
 
     observer = builder.AddNamedSystem(
-        "momentum_observer", MomentumObserver(plant, scenario.observer)
-    )
+        "momentum_observer", MomentumObserver(
+            nominal_model_plant(plant.time_step()) if scenario.plant.model_mismatch > 0
+            else plant, scenario.observer))
     measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
     builder.Connect(measured_state, observer.GetInputPort("state"))
     builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))

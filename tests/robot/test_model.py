@@ -131,3 +131,24 @@ def test_feet_are_spheres_with_friction_0_8():
         )
         assert friction.static_friction() == pytest.approx(0.8)
         assert friction.dynamic_friction() == pytest.approx(0.8)
+
+
+def test_model_mismatch_adds_an_unmodelled_payload():
+    from pydrake.systems.framework import DiagramBuilder
+
+    from guide_diagram.robot.model import (
+        PlantParams,
+        add_plant,
+        mass_and_inertia_zz,
+        nominal_model_plant,
+    )
+
+    mass, _ = mass_and_inertia_zz()
+    plant, _, model = add_plant(DiagramBuilder(), params=PlantParams(model_mismatch=0.05))
+    ctx = plant.CreateDefaultContext()
+    assert plant.CalcTotalMass(ctx, [model]) == pytest.approx(1.05 * mass)
+    nominal = nominal_model_plant()
+    assert nominal.CalcTotalMass(nominal.CreateDefaultContext()) == pytest.approx(mass)
+    assert nominal.num_multibody_states() == plant.num_multibody_states()
+    with pytest.raises(ValueError, match=r"plant\.model_mismatch"):
+        PlantParams(model_mismatch=-0.1)
