@@ -11,8 +11,9 @@ estimate's ripple (std over the same window). The low-pass (1 s time constant) n
 about 5 s to settle within 1 %: with the force from 12 s, runs of 20 s (the default)
 average 18-20 s.
 
-Usage: ``python benchmarks/observer_noise.py [DURATION_S] [OUT.json]`` (defaults: 20 s,
-``benchmarks/results/observer_noise.json``).
+Usage: ``python benchmarks/observer_noise.py [DURATION_S] [OUT.json] [CASE,...]``
+(defaults: 20 s, ``benchmarks/results/observer_noise.json``, every case of ``SENSES``;
+the cases run are merged into an existing OUT.json).
 """
 
 import json
@@ -26,7 +27,9 @@ from guide_diagram.sim.run import run
 from guide_diagram.sim.scenario import load_scenario
 
 SENSES = {"default_senses": "", "exact_proprioception":
-          "senses: {proprioception: {enabled: false}}\n"}
+          "senses: {proprioception: {enabled: false}}\n",
+          # default senses and a 5 % payload the observer's model does not know
+          "default_senses_payload_5pct": "plant: {model_mismatch: 0.05}\n"}
 PULLS = {"pull_50N_back": ([-50.0, 0.0, 0.0], 0), "pull_20N_side": ([0.0, 20.0, 0.0], 1)}
 #: Window (s) at the end of the run over which the read is averaged.
 TAIL = 2.0
@@ -64,8 +67,12 @@ def main() -> None:
     out = Path(sys.argv[2]) if len(sys.argv) > 2 else (
         Path(__file__).parent / "results" / "observer_noise.json")
     out.parent.mkdir(parents=True, exist_ok=True)
-    results: dict = {"duration": duration, "tail_s": TAIL}
-    for sense_name, overrides in SENSES.items():
+    cases = sys.argv[3].split(",") if len(sys.argv) > 3 else list(SENSES)
+    results: dict = json.loads(out.read_text()) if out.exists() else {}
+    results.update(duration=duration, tail_s=TAIL)
+    for sense_name in cases:
+        overrides = SENSES[sense_name]
+        results[sense_name] = {}
         for pull_name, (wrench, axis) in PULLS.items():
             r = measure_one(overrides, wrench, axis, duration)
             results.setdefault(sense_name, {})[pull_name] = r

@@ -31,8 +31,9 @@ def log_digest(logs: dict[str, np.ndarray]) -> str:
 CASES = {
     # The paper's stopping test on the ideal base (15 s).
     ("stop-force-ideal", None): "6b66a1947e3425670fd132143c34cdce2b0bdf0e0439246acd7bb604f527741a",
-    # The walking robot with observer, camera and user: the first 3 s of study test 2.
-    ("study-test-2", 3.0): "da4beff92f98af5a7a50e01c0c2a376475a7b61e7658bed0aa1e5c886a254e9c",
+    # The walking robot with observer, camera and user: the first 3 s of study test 2
+    # (re-recorded with the default senses, the user on the terrain and p_H = x, y, z).
+    ("study-test-2", 3.0): "834a71ce68b1731773d4e886710afef97c475b469f789528f036991fe62d3280",
 }
 
 
