@@ -11,9 +11,9 @@ answers no questionnaire; these measures, computed from the logs only, are objec
   stops (None without a stop).
 * ``peak_force`` [N]: the largest true handle force |f_grip| (the hand on the grip; the
   applied wrench's force without a user).
-* ``user_path_error_mean``, ``user_path_error_max`` [m]: the user's distance from the
-  path (their position p_H against the closest point of the path): a counterpart of
-  Control.
+* ``user_path_error_mean``, ``user_path_error_max`` [m]: the user's cross-track distance
+  from the path (p_H against the path's tangent at its closest point; behind the start
+  and beyond the end, the path's extension): a counterpart of Control.
 * ``stop_time`` [s], ``stop_distance`` [m]: after the user's first scripted stop, the
   time until the robot's speed along the path (0.5 s moving average) falls below
   0.1 m/s, and the distance it travels along the path meanwhile: Safety. Censored at the
@@ -96,11 +96,17 @@ def user_work(t: np.ndarray, f_grip: np.ndarray, v_H: np.ndarray) -> float:
 
 
 def path_distance(path: Path, xy: np.ndarray) -> np.ndarray:
-    """Distance [m] of each point of ``xy`` (N x 2) from the closest point of ``path``."""
+    """Cross-track distance [m] of each point of ``xy`` (N x 2) from ``path``.
+
+    The offset across the path's tangent at the closest point: the distance to the path
+    where the point projects inside it, the distance to the path's extension before its
+    start or beyond its end (the user starts behind the start, at the robot's grip, and
+    that is not an error).
+    """
     out = np.empty(len(xy))
     for i, (x, y) in enumerate(xy[:, :2]):
-        p = path.pose_at(path.project((x, y)))
-        out[i] = math.hypot(x - p[0], y - p[1])
+        px, py, yaw = path.pose_at(path.project((x, y)))[:3]
+        out[i] = abs(-(x - px) * math.sin(yaw) + (y - py) * math.cos(yaw))
     return out
 
 

@@ -59,9 +59,16 @@ def test_user_work_counts_only_positive_work_on_the_user():
     assert user_work(t, f_grip, v) == pytest.approx(50.0, abs=0.1)
 
 
-def test_path_distance_of_points_off_a_line():
-    xy = np.array([[2.0, 0.3], [5.0, -1.0], [12.0, 0.0]])
-    np.testing.assert_allclose(path_distance(PATH, xy), [0.3, 1.0, 2.0])
+def test_path_distance_is_the_cross_track_offset():
+    # beyond the end and behind the start the line's extension counts
+    xy = np.array([[2.0, 0.3], [5.0, -1.0], [12.0, 0.0], [-0.6, 0.1]])
+    np.testing.assert_allclose(path_distance(PATH, xy), [0.3, 1.0, 0.0, 0.1], atol=1e-12)
+    from guide_diagram.control.path_config import Arc
+
+    arc = PathConfig(speed=0.5, segments=[Arc(center=[0.0, 0.0], radius=2.0, theta_start=0.0,
+                                              theta_end=math.pi / 2)]).build()
+    np.testing.assert_allclose(path_distance(arc, np.array([[0.0, 2.5], [1.0, 1.0]])),
+                               [0.5, 2.0 - math.sqrt(2.0)], atol=1e-9)
 
 
 def test_stop_response_time_distance_and_censoring():
