@@ -251,3 +251,26 @@ def test_walking_run_with_user_camera_and_observer_is_deterministic():
     for key in a:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert np.ptp(a["w_raw"][:, 0]) > 0.0 and np.ptp(a["p_B"][:, 0]) > 0.01  # it moved
+
+
+def _systems(built) -> dict:
+    return {s.get_name(): s for s in built.diagram.GetSystems()}
+
+
+def test_the_senses_are_wired_by_default_and_can_be_turned_off():
+    """Default: depth senses before the point cloud, drives' readings into the observer."""
+    built = build_guide_diagram(load_scenario("stop-force"))
+    systems = _systems(built)
+    assert "front_camera_depth_senses" in systems and "proprioception" in systems
+    observer = systems["momentum_observer"]
+    mass = observer.mass
+    ideal = build_guide_diagram(load_scenario(
+        "stop-force", "senses: {depth: {enabled: false}, proprioception: {enabled: false}}"))
+    names = _systems(ideal)
+    assert "front_camera_depth_senses" not in names and "proprioception" not in names
+    # An unmodelled payload: the simulated robot is heavier, the observer's model is not.
+    heavy = build_guide_diagram(load_scenario("stop-force", "plant: {model_mismatch: 0.05}"))
+    plant = heavy.walking.plant
+    total = plant.CalcTotalMass(plant.CreateDefaultContext(), [heavy.walking.model])
+    assert total == pytest.approx(1.05 * mass)
+    assert _systems(heavy)["momentum_observer"].mass == pytest.approx(mass)
