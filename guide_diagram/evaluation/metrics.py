@@ -181,7 +181,8 @@ def summarize(
     human = scenario.human
     stops = [(e.start, e.start + e.duration) for e in human.events
              if human.enabled and e.kind == "stop"]
-    summary.update(trial_metrics(logs, built.path, stops, along_path_velocity(logs)))
+    summary.update(trial_metrics(logs, built.path, stops, along_path_velocity(logs),
+                                 human.mass if human.enabled else None))
     if scenario.scripted_wrench:
         summary["stop_force"] = stop_force_metrics(built, logs)
     return summary

@@ -23,6 +23,9 @@ answers no questionnaire; these measures, computed from the logs only, are objec
 * ``user_work`` [J]: positive work done on the user through the handle,
   integral of max(-f_grip . v_H, 0) dt (the hand's force on the grip is f_grip, the
   grip's on the user -f_grip): Fatigue.
+* ``user_metabolic_energy`` [J] (summary only, not a study column): the user's walking
+  cost, integral of C_w(grade_H) m |v_H| dt with Minetti et al.'s (2002) cost of
+  walking against the felt grade (:func:`~guide_diagram.world.grade_walking.minetti_cost`).
 
 Every function takes the logs (keys of :mod:`guide_diagram.sim.diagram`) and plain
 arguments (the path, the stop windows), never the diagram.
@@ -37,6 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.world.grade_walking import minetti_cost
 
 if TYPE_CHECKING:
     from guide_diagram.control.path import Path
@@ -95,6 +99,14 @@ def user_work(t: np.ndarray, f_grip: np.ndarray, v_H: np.ndarray) -> float:
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 
+def metabolic_energy(t: np.ndarray, v_H: np.ndarray, grade: np.ndarray, mass: float) -> float:
+    """Walking cost [J]: integral of minetti_cost(grade) mass |v_H| dt (trapezoid rule)."""
+    if len(t) < 2:
+        return 0.0
+    power = minetti_cost(grade) * mass * np.linalg.norm(v_H[:, :2], axis=1)
+    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+
+
 def path_distance(path: Path, xy: np.ndarray) -> np.ndarray:
     """Cross-track distance [m] of each point of ``xy`` (N x 2) from ``path``.
 
@@ -142,11 +154,13 @@ def trial_metrics(
     path: Path,
     stops: Sequence[tuple[float, float]],
     speed_along_path: np.ndarray,
+    user_mass: float | None = None,
 ) -> dict[str, float | bool | None]:
     """Every measure of the module docstring (None where it does not apply).
 
     ``stops``: the user's scripted stop windows (start, end) [s]; ``speed_along_path``:
-    the robot's speed along the path at the log's samples [m/s].
+    the robot's speed along the path at the log's samples [m/s]; ``user_mass`` [kg]
+    (for the metabolic energy; None leaves it out).
     """
     t = logs["t"]
     out: dict[str, float | bool | None] = dict(interaction_by_phase(logs, stops))
@@ -158,6 +172,9 @@ def trial_metrics(
         out["user_path_error_mean"] = float(np.mean(d))
         out["user_path_error_max"] = float(np.max(d))
         out["user_work"] = user_work(t, logs["f_grip"], logs["v_H"])
+        if user_mass is not None and "grade_H" in logs:
+            out["user_metabolic_energy"] = metabolic_energy(t, logs["v_H"], logs["grade_H"],
+                                                            user_mass)
     else:
         out.update(user_path_error_mean=None, user_path_error_max=None, user_work=None)
     if stops:

@@ -108,3 +108,15 @@ def test_trial_metrics_with_and_without_user():
     bare = trial_metrics(logs, PATH, [], np.full(n, 0.5))
     assert bare["peak_force"] == pytest.approx(12.0)  # the applied wrench's force
     assert bare["user_work"] is None and bare["stop_time"] is None
+
+
+def test_metabolic_energy_on_the_flat_and_uphill():
+    from guide_diagram.evaluation.trial_metrics import metabolic_energy
+    from guide_diagram.world.grade_walking import minetti_cost
+
+    t = _t()  # 10 s at 0.5 m/s: 5 m
+    v = np.c_[np.full(len(t), 0.5), np.zeros(len(t))]
+    assert metabolic_energy(t, v, np.zeros(len(t)), 70.0) == pytest.approx(2.5 * 70 * 5)
+    up = np.full(len(t), math.radians(8.5))
+    assert metabolic_energy(t, v, up, 70.0) == pytest.approx(
+        minetti_cost(math.radians(8.5)) * 70 * 5)
