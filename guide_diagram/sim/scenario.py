@@ -27,6 +27,7 @@ from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
 from guide_diagram.robot.model import PlantParams
+from guide_diagram.robot.senses import SensesParams
 from guide_diagram.sim.yaml_check import check_yaml, read_yaml_file
 from guide_diagram.validation import finite_vector, integer, positive, require
 from guide_diagram.world.human import HumanParams
@@ -59,6 +60,7 @@ class Scenario:
     (:mod:`guide_diagram.control.yaw_policies`): ``N`` (the paper's fixed k_psi, d_psi),
     ``U``/``D`` (eq. 2-3 on phi) or ``C`` (the curvature of the path ahead, gains in
     ``yaw_policy``).
+    ``senses``: the sensor models (:mod:`guide_diagram.robot.senses`), realistic by default.
     """
 
     name: str = "custom"
@@ -83,6 +85,7 @@ class Scenario:
     terrain: TerrainParams = field(default_factory=lambda: TerrainParams(layout="flat"))
     camera: CameraParams = field(default_factory=CameraParams)
     slope: SlopeParams = field(default_factory=SlopeParams)
+    senses: SensesParams = field(default_factory=SensesParams)
     scripted_wrench: list[ScriptedWrenchConfig] = field(default_factory=list)
     human: HumanParams = field(default_factory=lambda: HumanParams(enabled=False))
     walk_command: list[float] = field(default_factory=list)
@@ -112,7 +115,7 @@ class Scenario:
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
         for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant",
-                     "terrain", "camera", "slope", "human"):
+                     "terrain", "camera", "slope", "senses", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")
@@ -212,8 +215,9 @@ DERIVED_SEEDS: tuple[tuple[str, str], ...] = (("slope", "seed"), ("camera", "noi
 def derive_seeds(scenario: Scenario, explicit: set[tuple[str, str]] = frozenset()) -> Scenario:
     """The seed rule: every random source not set explicitly takes the scenario's ``seed``.
 
-    The random sources of a run are the RANSAC seed ``slope.seed`` and the depth-noise
-    seed ``camera.noise_seed`` (the simulated user and the scripted wrenches are
+    The random sources of a run are the RANSAC seed ``slope.seed``, the depth senses' seed
+    ``camera.noise_seed`` and the drives' noise (``senses.proprioception``, seeded with
+    ``seed`` itself) (the simulated user and the scripted wrenches are
     deterministic; a study's participants are drawn from the study seed,
     :mod:`guide_diagram.study.trials`). Each one the YAML file or an override does not
     set (``explicit``: (block, key) pairs that were given) is set to ``seed``, so the same

@@ -190,7 +190,7 @@ class SceneOverlay(LeafSystem):
         - slope_valid (with the depth-camera estimator only)
 
     Poses are planar (x, y, yaw in F_W), wrenches (f_x, f_y, tau_z) in F_B, ``human_state``
-    the user's hand (x, y, v_x, v_y) in F_W. A periodic publish at :data:`PUBLISH_PERIOD`
+    the user's position (x, y, z on the terrain) in F_W. A periodic publish at :data:`PUBLISH_PERIOD`
     (and one at initialization) sets the transforms; it has no outputs and no state.
     ``follow``: the live camera follows the robot (a chase view, re-aimed at each publish);
     the button :data:`FOLLOW_BUTTON` in Meshcat's controls turns it off (to orbit freely)
@@ -210,7 +210,7 @@ class SceneOverlay(LeafSystem):
             ("wrench_true", 3), ("wrench_estimate", 3), ("slope", 1), ("stiffness_scale", 1),
         )}
         if has_user:
-            self._ports["human_state"] = self.DeclareVectorInputPort("human_state", 4)
+            self._ports["human_state"] = self.DeclareVectorInputPort("human_state", 3)
         if has_validity:
             self._ports["slope_valid"] = self.DeclareVectorInputPort("slope_valid", 1)
         self._shown_bin: list[int | None] = [None]
@@ -289,7 +289,7 @@ class SceneOverlay(LeafSystem):
         if self._has_user:
             h = self._value("human_state", context)
             hand = np.array([h[0], h[1], grip[2]])
-            feet = ground_z(self._terrain, h[0], h[1])
+            feet = h[2]  # the user walks on the terrain: z is its height under them
             m.SetTransform("user/figure", RigidTransform(
                 RollPitchYaw(0.0, 0.0, yaw), [hand[0], hand[1], feet]), t)
             self._segment("user/handle", grip, hand, t)

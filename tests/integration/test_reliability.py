@@ -13,7 +13,7 @@ from guide_diagram.sim.run import run
 from guide_diagram.sim.run_folder import MANIFEST
 from guide_diagram.sim.scenario import load_scenario
 
-CAMERA_NOISE = "camera: {depth_noise: 0.01}\nslope: {deadband: 0.0}\nduration: 1.5"
+CAMERA_NOISE = "slope: {deadband: 0.0}\nduration: 1.5"  # the default depth senses are noisy
 
 
 def _phi(seed_override: str) -> np.ndarray:

@@ -91,9 +91,10 @@ def test_rows_are_written_as_trials_finish(tmp_path):
     settings = json.loads((tmp_path / "study.json").read_text())
     assert settings == {"design": "l9", "seed": 5, "locomotion": "ideal",
                         "duration": None, "participants": 2}
-    # The file is a study CSV: analyze reads it (interaction only).
+    # The file is a study CSV: analyze reads it (interaction, and the objective proxies the
+    # trials report: here only stop_time).
     data = study_data.load_study_csv(tmp_path / "trials.csv")
-    assert set(data.values) == {"interaction"} and data.subjects == ("S01", "S02")
+    assert set(data.values) == {"interaction", "stop_time"} and data.subjects == ("S01", "S02")
 
 
 def test_rerun_skips_done_rows_and_repairs_a_cut_last_line(tmp_path, monkeypatch):
