@@ -73,7 +73,7 @@ class TrotParams:
     kp_roll_pitch: float = 300.0
     kd_roll_pitch: float = 35.0
     kp_yaw: float = 40.0
-    kd_yaw: float = 12.0
+    kd_yaw: float = 30.0
     yaw_error_max: float = 0.3
     pitch_follow: float = 0.5
     mu: float = 0.5
