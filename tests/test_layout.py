@@ -138,11 +138,12 @@ def test_module_length(module):
 
 
 def test_nothing_refers_to_files_outside_the_repository():
-    for p in list(ROOT.glob("guide_diagram/**/*.py")) + list(ROOT.glob("tests/**/*.py")) + [
-        ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("experiments/**/*.md"),
-    ]:
+    for p in [*ROOT.glob("guide_diagram/**/*.py"), *ROOT.glob("guide_diagram/**/*.sdf"),
+              *ROOT.glob("guide_diagram/**/*.yaml"), *ROOT.glob("tests/**/*.py"),
+              *ROOT.glob("benchmarks/*.py"), *ROOT.glob("experiments/**/*.py"),
+              ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("experiments/**/*.md")]:
         text = p.read_text()
-        for word in ("DESIGN" + ".md", "DRAKE_" + "NOTES", "../" + "shared"):
+        for word in ("DESIGN" + ".md", "DRAKE_" + "NOTES", "../" + "shared", "/work/" + "shared"):
             assert word not in text, f"{p.relative_to(ROOT)} mentions {word}"
 
 

@@ -190,8 +190,9 @@ class SceneOverlay(LeafSystem):
         - slope_valid (with the depth-camera estimator only)
 
     Poses are planar (x, y, yaw in F_W), wrenches (f_x, f_y, tau_z) in F_B, ``human_state``
-    the user's position (x, y, z on the terrain) in F_W. A periodic publish at :data:`PUBLISH_PERIOD`
-    (and one at initialization) sets the transforms; it has no outputs and no state.
+    the user's position (x, y, z on the terrain) in F_W. A periodic publish at
+    :data:`PUBLISH_PERIOD` (and one at initialization) sets the transforms; it has no
+    outputs and no state.
     ``follow``: the live camera follows the robot (a chase view, re-aimed at each publish);
     the button :data:`FOLLOW_BUTTON` in Meshcat's controls turns it off (to orbit freely)
     and on again.

@@ -1,0 +1,203 @@
+"""The robot branch of the closed loop: the ideal base or the walking quadruped, with the
+user and the scripted wrench on the handle, and what each gives the admittance loop.
+
+``locomotion: ideal``: :class:`~guide_diagram.robot.ideal_base.IdealBase` follows u
+exactly and the wrench fed to the low-pass is the applied wrench itself. ``trot``: the
+walking MultibodyPlant robot, its momentum observer (reading the drives' measured
+signals, :mod:`guide_diagram.robot.proprioception`) and its low-pass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Adder, ConstantVectorSource
+
+from guide_diagram.estimation.low_pass import DiscreteLowPass
+from guide_diagram.estimation.momentum_observer import MomentumObserver
+from guide_diagram.planar import rotate_xy
+from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
+from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
+from guide_diagram.robot.handle_force import HandleForce
+from guide_diagram.robot.ideal_base import IdealBase
+from guide_diagram.robot.ideal_scene import add_kinematic_scene
+from guide_diagram.robot.model import (
+    CAMERA_FRAME,
+    hide_robot_from_perception,
+    nominal_model_plant,
+)
+from guide_diagram.robot.proprioception import Proprioception
+from guide_diagram.robot.walking import add_walking_robot
+from guide_diagram.sim.scenario import Scenario
+from guide_diagram.world.human import HumanModel
+from guide_diagram.world.scripted_wrench import ScriptedWrench
+
+
+def _initial_grip_position(start_pose: list[float]) -> np.ndarray:
+    x, y, yaw = start_pose
+    r = grip_offset_B()
+    dx, dy = rotate_xy(r[0], r[1], yaw)
+    return np.array([x + dx, y + dy])
+
+
+
+@dataclass
+class Body:
+    """What the robot branch (ideal or trot) gives the admittance loop and the loggers."""
+
+    robot_pose: OutputPort
+    base_velocity: OutputPort
+    wrench_estimate: OutputPort
+    wrench_true: OutputPort
+    #: (plant, scene graph, frame) the depth camera is mounted on, or None.
+    camera: tuple | None = None
+    walking: object | None = None
+    logs: dict[str, OutputPort] = field(default_factory=dict)
+    scene_graph: SceneGraph | None = None
+
+
+def _add_user_and_scripted_force(
+    builder: DiagramBuilder, scenario: Scenario, grip_state: OutputPort
+) -> tuple[OutputPort | None, OutputPort | None, dict[str, OutputPort]]:
+    """The simulated user (force at the grip, F_W) and the scripted wrench (F_B).
+
+    Either is None when the scenario has none (no user, no scripted wrench), so that a run
+    pays nothing per plant step for a force that is always zero.
+    """
+    logs: dict[str, OutputPort] = {}
+    user_force = scripted = None
+    if scenario.human.enabled:
+        hand0 = _initial_grip_position(scenario.start_pose)
+        human = builder.AddNamedSystem("human",
+                                       HumanModel(scenario.human, hand0, scenario.terrain))
+        builder.Connect(grip_state, human.GetInputPort("grip_state"))
+        user_force = human.GetOutputPort("force")
+        logs.update(p_H=human.GetOutputPort("human_state"),  # (x, y, z): on the terrain
+                    v_H=human.GetOutputPort("human_velocity"), grade_H=human.GetOutputPort("grade"))
+        logs["f_grip"] = user_force
+    if scenario.scripted_wrench:
+        scripted = builder.AddNamedSystem(
+            "scripted_wrench", ScriptedWrench(scenario.scripted_wrench)
+        ).GetOutputPort("wrench")
+    return user_force, scripted, logs
+
+
+def _sum_of(builder: DiagramBuilder, name: str, ports: list[OutputPort]) -> OutputPort:
+    """The sum of ``ports`` (3-vectors); a zero source when there are none."""
+    if not ports:
+        return builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(3))).get_output_port()
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem(name, Adder(len(ports), 3))
+    for i, port in enumerate(ports):
+        builder.Connect(port, adder.get_input_port(i))
+    return adder.get_output_port()
+
+
+def add_ideal_body(
+    builder: DiagramBuilder, scenario: Scenario, command: OutputPort, visualize: bool = False
+) -> Body:
+    """IdealBase following u exactly; the admittance sees the low-passed applied wrench."""
+    base = builder.AddNamedSystem(
+        "ideal_base", IdealBase(scenario.start_pose, period=scenario.control_period)
+    )
+    builder.Connect(command, base.GetInputPort("velocity_command"))
+    robot_pose = base.GetOutputPort("robot_pose")
+    grip = builder.AddNamedSystem("grip", PlanarGrip())
+    builder.Connect(robot_pose, grip.GetInputPort("robot_pose"))
+    builder.Connect(base.GetOutputPort("base_velocity"), grip.GetInputPort("base_velocity"))
+    user_force, scripted, logs = _add_user_and_scripted_force(
+        builder, scenario, grip.GetOutputPort("grip_state")
+    )
+    builder.Connect(_sum_of(builder, "grip_force", [user_force] if user_force is not None else []),
+                    grip.GetInputPort("grip_force"))
+    applied = _sum_of(builder, "applied_wrench",
+                      [p for p in (scripted, grip.GetOutputPort("wrench")) if p is not None])
+    low_pass = builder.AddNamedSystem(
+        "wrench_low_pass",
+        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
+    )
+    builder.Connect(applied, low_pass.GetInputPort("raw"))
+    camera = scene = None
+    if scenario.slope_source == "camera" or visualize:
+        scene = add_kinematic_scene(builder, scenario.terrain)
+        builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
+    if scenario.slope_source == "camera":
+        camera = (scene.plant, scene.scene_graph,
+                  scene.plant.GetFrameByName(CAMERA_FRAME, scene.model))
+    return Body(robot_pose, base.GetOutputPort("base_velocity"),
+                 low_pass.GetOutputPort("filtered"), applied,
+                 camera=camera, logs=logs,
+                 scene_graph=scene.scene_graph if scene is not None else None)
+
+
+def _add_proprioception(
+    builder: DiagramBuilder, scenario: Scenario, walking
+) -> tuple[OutputPort, OutputPort]:
+    """The drives' readings (``senses.proprioception``, seeded with the scenario's seed) of
+    state and torques, or the exact ones. Only the observer reads them (the locomotion
+    controller is wired to the plant state inside ``add_walking_robot``)."""
+    params = scenario.senses.proprioception
+    if not params.enabled:
+        return walking.state, walking.joint_torques
+    drives = builder.AddNamedSystem("proprioception", Proprioception(
+        walking.plant, params, seed=scenario.seed, period=walking.plant.time_step()))
+    builder.Connect(walking.state, drives.GetInputPort("state"))
+    builder.Connect(walking.joint_torques, drives.GetInputPort("joint_torques"))
+    return drives.GetOutputPort("measured_state"), drives.GetOutputPort("measured_torques")
+
+
+def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPort) -> Body:
+    """The walking quadruped; the admittance sees the momentum observer's filtered wrench."""
+    if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
+        raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
+                         "trot (the force is applied at the handle grip)")
+    walking = add_walking_robot(builder, scenario.terrain, start_pose=scenario.start_pose,
+                                plant_params=scenario.plant)
+    plant, model = walking.plant, walking.model
+    builder.Connect(command, walking.velocity_command)
+    base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))
+    builder.Connect(walking.state, base_state.GetInputPort("state"))
+    robot_pose = base_state.GetOutputPort("robot_pose")
+    grip = builder.AddNamedSystem("grip", PlantGrip(plant, model))
+    builder.Connect(walking.state, grip.GetInputPort("state"))
+    user_force, scripted, logs = _add_user_and_scripted_force(
+        builder, scenario, grip.GetOutputPort("grip_state")
+    )
+    forces = [user_force] if user_force is not None else []
+    if scripted is not None:
+        scripted_W = builder.AddNamedSystem("scripted_force_world", BodyForceToWorld())
+        builder.Connect(scripted, scripted_W.GetInputPort("wrench"))
+        builder.Connect(robot_pose, scripted_W.GetInputPort("robot_pose"))
+        forces.append(scripted_W.GetOutputPort("force"))
+    total = _sum_of(builder, "grip_force", forces)
+    builder.Connect(total, grip.GetInputPort("grip_force"))
+    handle = builder.AddNamedSystem("handle_force", HandleForce(plant, model))
+    builder.Connect(total, handle.GetInputPort("force"))
+    builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
+
+    observer = builder.AddNamedSystem(
+        "momentum_observer", MomentumObserver(
+            nominal_model_plant(plant.time_step()) if scenario.plant.model_mismatch > 0
+            else plant, scenario.observer))
+    measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
+    builder.Connect(measured_state, observer.GetInputPort("state"))
+    builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))
+    builder.Connect(walking.stance, observer.GetInputPort("stance"))
+    low_pass = builder.AddNamedSystem(
+        "wrench_low_pass",
+        DiscreteLowPass(scenario.observer.filter_alpha, scenario.observer.filter_period, 3),
+    )
+    builder.Connect(observer.GetOutputPort("wrench"), low_pass.GetInputPort("raw"))
+    camera = None
+    if scenario.slope_source == "camera":
+        hide_robot_from_perception(plant, walking.scene_graph, model)
+        camera = (plant, walking.scene_graph, plant.GetFrameByName(CAMERA_FRAME, model))
+    logs["w_raw"] = observer.GetOutputPort("wrench")
+    logs["stance"] = walking.stance
+    return Body(robot_pose, base_state.GetOutputPort("base_velocity"),
+                 low_pass.GetOutputPort("filtered"), grip.GetOutputPort("wrench"),
+                 camera=camera, walking=walking, logs=logs, scene_graph=walking.scene_graph)
