@@ -34,9 +34,9 @@ SCENARIOS = {
 }
 
 
-def run(name: str, duration: float, period: float = 0.002) -> dict:
+def run(name: str, duration: float, period: float | None = None) -> dict:
     kwargs = dict(SCENARIOS[name])
-    kwargs["params"] = TrotParams(period=period)
+    kwargs["params"] = TrotParams() if period is None else TrotParams(period=period)
     kwargs.setdefault("command", (SPEED, 0.0, 0.0))
     if kwargs.get("terrain") == "playground":
         kwargs["terrain"] = TerrainParams(layout="playground")

@@ -28,12 +28,14 @@ LOG_FILE = "log.npz"
 SUMMARY_FILE = "summary.json"
 
 #: Keys of a guided (closed-loop) run's log.npz, each N samples (N x 3 for poses, twists,
-#: wrenches): ``t``; poses ``p_B``, ``p_R``, ``p_C`` (x, y, yaw in F_W); ``dp_R``, ``dp_C``;
+#: wrenches): ``t``; poses ``p_B``, ``p_R``, ``p_C`` (x, y, yaw in F_W); ``dp_R``, ``ddp_R``
+#: (the reference's velocity and acceleration), ``dp_C``;
 #: ``v_B`` (base twist in the heading frame); ``u`` (the command, F_B); ``w_hat`` (the
 #: filtered estimate, F_B); ``w_true`` (ground truth at the grip, F_B); ``phi_hat``,
 #: ``phi_true``; ``c_k``, ``c_d``; ``tank``; ``storage``; ``s`` (arc length); ``fell``.
 CLOSED_LOOP_KEYS: tuple[str, ...] = (
-    "t", "p_B", "p_R", "p_C", "dp_R", "dp_C", "v_B", "u", "w_hat", "w_true", "phi_hat",
+    "t", "p_B", "p_R", "p_C", "dp_R", "ddp_R", "dp_C", "v_B", "u", "w_hat", "w_true",
+    "phi_hat",
     "phi_true", "c_k", "c_d", "tank", "storage", "s", "fell",
 )
 

@@ -64,19 +64,25 @@ reference term and stiffness change; see :func:`passivity_ledger`):
 - ``timing``: the tank pays :math:`\tfrac12 \Delta c\, k_N |\bar e_{p,k}|^2` with the pose
   error of tick k while the admittance applies the new stiffness from tick k+1, i.e. with
   :math:`\bar e_{p,k+1}` (tank runs only);
-- ``hold``: the admittance holds p_R over the step and the reference jumps at the tick;
-  the difference to the continuous reference term
-  :math:`\int e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid) is a discretisation
-  artefact of order :math:`K |\dot p_R| dt^2 |e_v|` per step.
+- ``hold`` (a diagnostic, not part of E): the admittance holds p_R over the step and the
+  reference jumps at the tick; the difference between the exact discrete reference term
+  and the continuous one, :math:`\int e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)`
+  (trapezoid).
 
-E(t) is the running sum of their absolute values.
+E(t) is the running sum of the absolute values of ``quadrature`` and ``timing``.
 
 The verdict
 -----------
 The reference term is an energy flow the paper's derivation does not have (it would vanish
-with :math:`\tfrac{d}{dt} p_R = \dot p_R`): the path reference acts as a second port. Its
-continuous part R(t) = :math:`\int_0^t e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid)
-is reported as ``reference_supply_J`` over the maximising interval. Measured on
+with :math:`\tfrac{d}{dt} p_R = \dot p_R` and a smooth reference): the path reference acts
+as a second port. R(t) is its exact discrete supply, step by step: the held-reference
+integral plus the jump of V when p_R and dp_R jump at a tick. The jumps matter where the
+path's curvature is discontinuous: where an arc meets a line, dp_R loses the arc's yaw rate
+and turns its linear part in one tick, and V jumps by about
+:math:`\tfrac12 I_{zz} \Delta\omega^2` (0.26 J on the walking curve trial). R is reported
+as ``reference_supply_J`` over the maximising interval; its continuous part
+:math:`\int_0^t e_p^T K (\dot p_R - \tfrac{d}{dt} p_R)` (trapezoid) as
+``reference_continuous_J``. Measured on
 slope-tank-ideal (150 s): -35.5 J in total, strongly negative when the user holds the robot
 back (p_R stalls ahead of p_C), positive parts 6 mJ, 4 mJ of it in the first second (the
 robot starts at rest while dp_R is already 0.5 m/s and p_C runs ahead of p_R). ``passive``
@@ -195,7 +201,9 @@ def passivity_ledger(
     z_end = dp_C[1:] - dpRk  # velocity error at the end of the step, held reference
     y_end = pose_difference(p_C[1:], p_R[:-1])  # pose error at the end of the step, held reference
     E_end = 0.5 * Md * z_end**2 + 0.5 * Kk * y_end**2
-    a_R = (dp_R[1:] - dpRk) / dt[:, None]  # reference acceleration (not logged): differences
+    # The reference acceleration the admittance held over the step (logged as ddp_R; older
+    # logs: differences of dp_R, which are wrong by a jump/dt where dp_R jumps).
+    a_R = logs["ddp_R"][:-1] if "ddp_R" in logs else (dp_R[1:] - dpRk) / dt[:, None]
     ref_int = Kk * dpRk * dt[:, None] * 0.5 * (ep[:-1] + y_end) + Md * a_R * (
         dC - dpRk * dt[:, None]
     )
@@ -228,8 +236,8 @@ def passivity_ledger(
     cum_B = np.concatenate(([0.0], np.cumsum(W_B)))
     S = storage_total - storage_total[0] - cum
     S_B = storage_total - storage_total[0] - cum_B
-    E = np.concatenate(([0.0], np.cumsum(quadrature + timing + hold)))
-    R = np.concatenate(([0.0], np.cumsum(reference_continuous)))
+    E = np.concatenate(([0.0], np.cumsum(quadrature + timing)))
+    R = np.concatenate(([0.0], np.cumsum(reference)))  # exact: jumps of p_R, dp_R included
     return {
         "R": R,
         "t": t, "V": V, "e": e, "storage_total": storage_total, "c_k": c_k,
@@ -250,7 +258,8 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 
 
-def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray) -> dict:
+def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray,
+                   R_continuous: np.ndarray | None = None) -> dict:
     excess, i0, i1 = interval_excess(S)
     beyond, _, _ = interval_excess(S - E - R)
     strict, _, _ = interval_excess(S - E)
@@ -260,6 +269,8 @@ def _excess_report(S: np.ndarray, E: np.ndarray, R: np.ndarray, t: np.ndarray) -
         "excess_interval_s": [float(t[i0]), float(t[i1])],
         "integration_error_J": float(E[i1] - E[i0]),
         "reference_supply_J": float(R[i1] - R[i0]),
+        **({} if R_continuous is None else
+           {"reference_continuous_J": float(R_continuous[i1] - R_continuous[i0])}),
         "excess_beyond_error_J": beyond,
         "passive": bool(beyond <= FLOAT_TOLERANCE_J),
         "excess_beyond_error_strict_J": strict,
@@ -279,7 +290,8 @@ def analyze_logs(logs: dict[str, np.ndarray], summary: dict) -> tuple[dict, dict
     L = passivity_ledger(logs, adm, kp, tank_enabled)
     t = L["t"]
     R = L["R"]
-    main = _excess_report(L["S"], L["E"], R, t)
+    R_cont = np.concatenate(([0.0], np.cumsum(L["reference_continuous"])))
+    main = _excess_report(L["S"], L["E"], R, t, R_cont)
     base = _excess_report(L["S_B"], L["E"], R, t)
     k_inj = int(np.argmax(L["injection"]))
     port_abs = _trapezoid(np.abs(L["P_C"]), t)

@@ -42,8 +42,11 @@ def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = N
     return duration / (time.perf_counter() - start)
 
 
-def rtf_walk(duration: float = 5.0, time_step: float = 1e-3, period: float = 0.002) -> float:
-    """Real-time factor of the trot controller (tick ``period``) walking 0.5 m/s, flat."""
+def rtf_walk(duration: float = 5.0, time_step: float = 1e-3,
+             period: float | None = None) -> float:
+    """Real-time factor of the trot controller (tick ``period``, default TrotParams') walking
+    0.5 m/s, flat."""
+    period = TrotParams().period if period is None else period
     _, summary = simulate_walk(
         (0.5, 0.0, 0.0), duration=duration, time_step=time_step, params=TrotParams(period=period)
     )

@@ -155,8 +155,8 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
-    walking = add_walking_robot(builder, scenario.terrain, start_pose=scenario.start_pose,
-                                plant_params=scenario.plant)
+    walking = add_walking_robot(builder, scenario.terrain, params=scenario.trot,
+                                start_pose=scenario.start_pose, plant_params=scenario.plant)
     plant, model = walking.plant, walking.model
     builder.Connect(command, walking.velocity_command)
     base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))

@@ -206,6 +206,7 @@ def build_guide_diagram(
         "p_B": robot_pose,
         "p_R": reference.GetOutputPort("reference_pose"),
         "dp_R": reference.GetOutputPort("reference_velocity"),
+        "ddp_R": reference.GetOutputPort("reference_acceleration"),
         "s": reference.GetOutputPort("arc_length"),
         "p_C": admittance.GetOutputPort("compliant_pose"),
         "dp_C": admittance.GetOutputPort("compliant_velocity"),

@@ -26,6 +26,7 @@ from guide_diagram.control.yaw_policies import YAW_POLICIES, YawPolicyParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
+from guide_diagram.robot.locomotion.trot_params import TrotParams
 from guide_diagram.robot.model import PlantParams
 from guide_diagram.robot.senses import SensesParams
 from guide_diagram.sim.yaml_check import check_yaml, read_yaml_file
@@ -80,6 +81,7 @@ class Scenario:
     tank: TankParams = field(default_factory=TankParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
     plant: PlantParams = field(default_factory=PlantParams)
+    trot: TrotParams = field(default_factory=TrotParams)
     slope_source: str = "camera"
     slope_profile: list[SlopePoint] = field(default_factory=list)
     terrain: TerrainParams = field(default_factory=lambda: TerrainParams(layout="flat"))
@@ -115,7 +117,7 @@ class Scenario:
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
         for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant",
-                     "terrain", "camera", "slope", "senses", "human"):
+                     "trot", "terrain", "camera", "slope", "senses", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")

@@ -29,12 +29,13 @@ def log_digest(logs: dict[str, np.ndarray]) -> str:
 
 
 CASES = {
-    # The paper's stopping test on the ideal base (15 s).
-    ("stop-force-ideal", None): "6b66a1947e3425670fd132143c34cdce2b0bdf0e0439246acd7bb604f527741a",
+    # The paper's stopping test on the ideal base (15 s); re-recorded when ddp_R (the
+    # reference acceleration) joined the logs: the other arrays are unchanged.
+    ("stop-force-ideal", None): "19cad2b95baf6c82ba5b50d7893e5072adfc53b9c7bf8f5457b6e4e56216f803",
     # The walking robot with observer, camera and user: the first 3 s of study test 2
     # (re-recorded when the observer moved to 400 Hz, and for the new trot controller at
-    # K_P = 5).
-    ("study-test-2", 3.0): "a0a3a3118b6f382001bd2bd5bad8e851bf163577fcf051d857c50f81f5596b8a",
+    # K_P = 5, the realistic senses and the user on the terrain, and the ddp_R log).
+    ("study-test-2", 3.0): "356edc20bb1e24b11aa88c3adca939150163f0ba1e6408f4242438b4e0b60bb4",
 }
 
 

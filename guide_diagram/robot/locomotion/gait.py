@@ -19,10 +19,8 @@ The schedule does not stop at a near-zero command: the robot trots in place (see
 :mod:`guide_diagram.robot.locomotion.trot_controller`).
 """
 
-from __future__ import annotations
-
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
@@ -46,19 +44,21 @@ class GaitParams:
 
     period: float = 0.5
     duty: float = 0.5
-    offsets: tuple[float, float, float, float] = TROT_OFFSETS
+    offsets: list[float] = field(default_factory=lambda: list(TROT_OFFSETS))
     dt: float = 0.0025
 
-    def validate(self) -> GaitParams:
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "trot.gait") -> None:
         if not (math.isfinite(self.period) and self.period > 0):
-            raise ValueError(f"gait.period must be > 0, got {self.period}")
+            raise ValueError(f"{prefix}.period must be > 0, got {self.period}")
         if not 0.0 < self.duty < 1.0:
-            raise ValueError(f"gait.duty must be in (0, 1), got {self.duty}")
+            raise ValueError(f"{prefix}.duty must be in (0, 1), got {self.duty}")
         if len(self.offsets) != 4 or not all(0.0 <= o < 1.0 for o in self.offsets):
-            raise ValueError(f"gait.offsets must be 4 numbers in [0, 1), got {self.offsets}")
+            raise ValueError(f"{prefix}.offsets must be 4 numbers in [0, 1), got {self.offsets}")
         if not (math.isfinite(self.dt) and self.dt >= 0):
-            raise ValueError(f"gait.dt must be >= 0, got {self.dt}")
-        return self
+            raise ValueError(f"{prefix}.dt must be >= 0, got {self.dt}")
 
     @property
     def stance_duration(self) -> float:
@@ -118,7 +118,8 @@ class TrotGaitScheduler(LeafSystem):
 
     def __init__(self, params: GaitParams | None = None) -> None:
         super().__init__()
-        self._params = (params or GaitParams()).validate()
+        self._params = params or GaitParams()
+        self._params.validate()
         time_ticket = {self.time_ticket()}
         self._stance_port = self.DeclareVectorOutputPort(
             "stance", 4, self._calc_stance, prerequisites_of_calc=time_ticket

@@ -57,9 +57,9 @@ class LocomotionController(Diagram):
     ) -> None:
         super().__init__()
         params = params or TrotParams()
-        params = dataclasses.replace(
+        params = dataclasses.replace(  # validated at construction
             params, gait=dataclasses.replace(params.gait, dt=params.period)
-        ).validate()
+        )
         self._params = params
         builder = DiagramBuilder()
         gait = builder.AddNamedSystem("gait", TrotGaitScheduler(params.gait))

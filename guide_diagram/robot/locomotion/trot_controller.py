@@ -73,7 +73,8 @@ class TrotController(LeafSystem):
         params: TrotParams | None = None,
     ) -> None:
         super().__init__()
-        self._params = (params or TrotParams()).validate()
+        self._params = params or TrotParams()
+        self._params.validate()
         self._kin = RobotKinematics(plant, model)
         self._body = BodyModel.from_plant(plant, model, self._params.stance_width)
         nx = plant.num_multibody_states()

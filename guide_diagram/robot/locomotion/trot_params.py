@@ -4,8 +4,6 @@ r"""Parameters of the trot controller and the rigid-body numbers it uses.
 :class:`BodyModel` the robot's mass, inertia and nominal footholds read once from the plant.
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass, field
 
@@ -78,7 +76,8 @@ class TrotParams:
     pitch_follow: float = 0.5
     mu: float = 0.5
     f_min: float = 5.0
-    wrench_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
+    wrench_weights: list[float] = field(
+        default_factory=lambda: [1.0, 1.0, 1.0, 10.0, 10.0, 10.0])
     swing_height: float = 0.08
     swing_kp: float = 700.0
     swing_kd: float = 20.0
@@ -88,10 +87,13 @@ class TrotParams:
     max_step: float = 0.2
     stance_width: float = abs(P_B_HFE[0, 1]) + KNEE_OUTBOARD
 
-    def validate(self) -> TrotParams:
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "trot") -> None:
         if not (math.isfinite(self.period) and self.period > 0):
-            raise ValueError(f"period must be > 0, got {self.period}")
-        self.gait.validate()
+            raise ValueError(f"{prefix}.period must be > 0, got {self.period}")
+        self.gait.validate(f"{prefix}.gait")
         for name in (
             "base_height",
             "kp_height",
@@ -109,7 +111,7 @@ class TrotParams:
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be > 0, got {value}")
+                raise ValueError(f"{prefix}.{name} must be > 0, got {value}")
         for name in (
             "ki_xy",
             "v_int_max",
@@ -121,16 +123,16 @@ class TrotParams:
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be >= 0, got {value}")
+                raise ValueError(f"{prefix}.{name} must be >= 0, got {value}")
         if self.raibert_kv is not None and not (
             math.isfinite(self.raibert_kv) and self.raibert_kv >= 0
         ):
-            raise ValueError(f"raibert_kv must be None or >= 0, got {self.raibert_kv}")
+            raise ValueError(f"{prefix}.raibert_kv must be None or >= 0, got {self.raibert_kv}")
         if not 0.0 <= self.pitch_follow <= 1.0:
-            raise ValueError(f"pitch_follow must be in [0, 1], got {self.pitch_follow}")
+            raise ValueError(f"{prefix}.pitch_follow must be in [0, 1], got {self.pitch_follow}")
         if len(self.wrench_weights) != 6 or min(self.wrench_weights) <= 0:
-            raise ValueError(f"wrench_weights must be 6 numbers > 0, got {self.wrench_weights}")
-        return self
+            raise ValueError(f"{prefix}.wrench_weights must be 6 numbers > 0, "
+                             f"got {self.wrench_weights}")
 
 
 @dataclass
@@ -150,7 +152,7 @@ class BodyModel:
     @staticmethod
     def from_plant(
         plant: MultibodyPlant, model: ModelInstanceIndex, stance_width: float
-    ) -> BodyModel:
+    ) -> "BodyModel":
         context = plant.CreateDefaultContext()
         for name, q in zip(JOINT_NAMES, NOMINAL_JOINT_POSITIONS, strict=True):
             plant.GetJointByName(name, model).set_angle(context, q)

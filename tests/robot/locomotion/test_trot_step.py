@@ -1,0 +1,100 @@
+"""Tests of guide_diagram.robot.locomotion.trot_step."""
+
+import math
+
+import numpy as np
+import pytest
+
+from guide_diagram.robot.locomotion.kinematics import RobotKinematics
+from guide_diagram.robot.locomotion.trot_controller import (
+    GRAVITY,
+    BodyModel,
+    TrotMemory,
+    TrotParams,
+    trot_step,
+)
+from guide_diagram.robot.locomotion.trot_step import rate_limited_reference
+
+
+def test_rate_limited_reference_ramps_then_holds():
+    dt, a_max = 0.0025, 3.0
+    v = (0.3, 0.0)
+    ramp = []
+    for _ in range(40):
+        *v_new, ax, ay = rate_limited_reference(v, (0.5, 0.2), a_max, dt)
+        ramp.append((ax, ay))
+        v = tuple(v_new)
+    # the acceleration has norm a_max along the error until the reference arrives
+    assert math.hypot(*ramp[0]) == pytest.approx(a_max)
+    assert ramp[0][1] / ramp[0][0] == pytest.approx(1.0)
+    n_ramp = math.ceil(math.hypot(0.2, 0.2) / (a_max * dt))
+    assert v == pytest.approx((0.5, 0.2), abs=1e-12)
+    assert ramp[n_ramp + 1] == (0.0, 0.0)
+    # the accelerations sum to the velocity change
+    assert sum(a[0] for a in ramp) * dt == pytest.approx(0.2)
+    # accel_max = 0: the reference is the command, no feedforward
+    assert rate_limited_reference((0.0, 0.0), (0.5, -0.1), 0.0, dt) == (0.5, -0.1, 0.0, 0.0)
+
+
+def test_trot_step_supports_the_weight_at_rest(plant_model):
+    plant, model = plant_model
+    params = TrotParams()
+    kin = RobotKinematics(plant, model)
+    body = BodyModel.from_plant(plant, model, params.stance_width)
+    assert body.mass == pytest.approx(52.1, abs=0.05)
+    ks = kin.compute(plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))
+    stance = np.array([True, False, False, True])
+    memory = TrotMemory.initial(ks, stance)
+    tau, new_memory, f = trot_step(
+        ks, np.zeros(3), stance, np.zeros(4), memory, params, body
+    )
+    # standing at the nominal height: the pair carries the weight, no net horizontal force
+    assert f[:, 2].sum() == pytest.approx(body.mass * GRAVITY, rel=0.02)
+    # (a diagonal pair cannot cancel the small moment of the CoM offset about its line)
+    np.testing.assert_allclose(f[:, :2].sum(axis=0), 0.0, atol=5.0)
+    np.testing.assert_array_equal(f[[1, 2]], 0.0)
+    for i in (0, 3):
+        np.testing.assert_allclose(
+            tau[3 * i : 3 * i + 3], -ks.J_C[i].T @ f[i] - ks.tau_g[3 * i : 3 * i + 3]
+        )
+    # swing legs at progress 0 track their lift-off point: only gravity compensation
+    for i in (1, 2):
+        np.testing.assert_allclose(tau[3 * i : 3 * i + 3], -ks.tau_g[3 * i : 3 * i + 3])
+    np.testing.assert_allclose(new_memory.footholds[[0, 3]], ks.p_WC[[0, 3]])
+    # round trip of the memory vector
+    again = TrotMemory.from_vector(new_memory.to_vector())
+    np.testing.assert_allclose(again.to_vector(), new_memory.to_vector())
+
+
+def test_trot_step_feeds_the_reference_acceleration_forward(plant_model):
+    plant, model = plant_model
+    params = TrotParams()
+    kin = RobotKinematics(plant, model)
+    body = BodyModel.from_plant(plant, model, params.stance_width)
+    ks = kin.compute(plant.GetPositionsAndVelocities(plant.CreateDefaultContext()))
+    stance = np.ones(4, bool)  # four feet: the horizontal force is reachable
+    memory = TrotMemory.initial(ks, stance)
+    np.testing.assert_allclose(memory.v_ref, 0.0)
+    _, new_memory, f = trot_step(
+        ks, np.array([0.5, 0.0, 0.0]), stance, np.zeros(4), memory, params, body
+    )
+    dt, a = params.period, params.accel_max
+    # the reference moves by a_max dt towards the command ...
+    np.testing.assert_allclose(new_memory.v_ref, [a * dt, 0.0], atol=1e-15)
+    # ... and F_x = m (a_max + k_v v_r + k_i v_r dt) at rest
+    expected = body.mass * (a + params.kv_xy * a * dt + params.ki_xy * a * dt * dt)
+    assert f[:, 0].sum() == pytest.approx(expected, rel=0.02)
+    assert abs(f[:, 1].sum()) < 1.0
+
+
+def test_rotation_zyx_matches_drake():
+    from pydrake.math import RollPitchYaw
+
+    from guide_diagram.robot.locomotion.trot_step import _rot_zyx
+
+    for yaw, pitch, roll in [(0.3, -0.2, 0.1), (-2.0, 0.5, -0.4)]:
+        np.testing.assert_allclose(
+            _rot_zyx(yaw, pitch, roll),
+            RollPitchYaw(roll, pitch, yaw).ToRotationMatrix().matrix(),
+            atol=1e-14,
+        )
