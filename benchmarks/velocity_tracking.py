@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
-from guide_diagram.robot.walking import simulate_walk
+from guide_diagram.sim.walk import simulate_walk
 from guide_diagram.world.terrain import TerrainParams
 
 GAIT_PERIOD = 0.5

@@ -15,7 +15,7 @@ import argparse
 import json
 
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
-from guide_diagram.robot.walking import simulate_walk
+from guide_diagram.sim.walk import simulate_walk
 from guide_diagram.world.terrain import TerrainParams
 
 SPEED = 0.5

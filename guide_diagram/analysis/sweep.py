@@ -151,9 +151,10 @@ def simulate_sweep(
     frame at O_B), ``z_B`` (N, base height).
     """
     from guide_diagram.estimation.momentum_observer import MomentumObserver
+    from guide_diagram.evaluation.walk_metrics import planar_logs
     from guide_diagram.robot import model as robot
     from guide_diagram.robot.handle_force import HandleForce
-    from guide_diagram.robot.walking import add_walking_robot, planar_logs
+    from guide_diagram.robot.walking import add_walking_robot
 
     config.validate()
     params = ObserverParams() if params is None else params

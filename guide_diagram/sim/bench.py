@@ -22,7 +22,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from guide_diagram.robot import model as robot
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
-from guide_diagram.robot.walking import simulate_walk
+from guide_diagram.sim.walk import simulate_walk
 
 #: Joint PD gains of the standing benchmark (N m/rad, N m s/rad).
 STAND_KP = 300.0

@@ -3,7 +3,7 @@ collect the logs, summarise them and write the outputs.
 
 ``run`` and ``simulate`` are what the CLI, the study workers, the notebooks and the tests
 call; a scenario with ``walk_command`` (the ``walk-*`` scenarios) runs the walking robot
-alone (:func:`guide_diagram.robot.walking.simulate_walk`).
+alone (:func:`guide_diagram.sim.walk.simulate_walk`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from guide_diagram.evaluation.metrics import summarize
-from guide_diagram.robot.walking import simulate_walk
 from guide_diagram.sim.console import Progress
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import (
@@ -41,6 +40,7 @@ from guide_diagram.sim.run_monitor import (  # noqa: F401 (re-exported)
 )
 from guide_diagram.sim.scenario import MAX_DURATION, Scenario
 from guide_diagram.sim.visualization import local_meshcat, recording_html
+from guide_diagram.sim.walk import simulate_walk
 from guide_diagram.world.ground_truth import true_slope_log
 
 #: Longest run ``record`` may animate [s]: a Meshcat recording keeps every frame in memory

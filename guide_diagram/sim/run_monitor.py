@@ -36,7 +36,7 @@ class RunMonitor(LeafSystem):
 
         name: RunMonitor
         input_ports:
-        - arc_length
+        - arc_length (with a path only)
         - plant_state (walking robot only)
         - robot_pose (ideal base only)
         - reference_pose (ideal base only)
@@ -45,20 +45,23 @@ class RunMonitor(LeafSystem):
     State: the time the path's end was first reached (NaN until then).
 
     Args:
-        end_s: arc length at which the path counts as completed [m].
+        end_s: arc length at which the path counts as completed [m]; None for a walk with
+            no path (no ``arc_length`` input, the fall check only).
         linger: the run ends this long after completion [s].
         terrain: the true terrain (TerrainParams) for the fall check; None for flat ground.
         plant_state_size: size of the plant state (walking robot); None on the ideal base.
         max_speed, max_tracking_error: runaway bounds of the ideal base [m/s, m].
     """
 
-    def __init__(self, end_s: float, linger: float, terrain=None,
+    def __init__(self, end_s: float | None, linger: float, terrain=None,
                  plant_state_size: int | None = None, max_speed: float = math.inf,
                  max_tracking_error: float = math.inf) -> None:
         super().__init__()
-        self._end_s, self._linger, self._terrain = float(end_s), float(linger), terrain
+        self._end_s = None if end_s is None else float(end_s)
+        self._linger, self._terrain = float(linger), terrain
         self._max_speed, self._max_error = float(max_speed), float(max_tracking_error)
-        self._arc_length = self.DeclareVectorInputPort("arc_length", 1)
+        self._arc_length = (None if end_s is None
+                            else self.DeclareVectorInputPort("arc_length", 1))
         self._walking = plant_state_size is not None
         if self._walking:
             self._state = self.DeclareVectorInputPort("plant_state", plant_state_size)
@@ -83,7 +86,7 @@ class RunMonitor(LeafSystem):
             if not (math.hypot(v[0], v[1]) <= self._max_speed
                     and math.hypot(p[0] - r[0], p[1] - r[1]) <= self._max_error):
                 return EventStatus.ReachedTermination(self, "the base ran away")
-        if self._arc_length.Eval(context)[0] >= self._end_s:
+        if self._arc_length is not None and self._arc_length.Eval(context)[0] >= self._end_s:
             completed = context.get_discrete_state(self._completed_index).GetAtIndex(0)
             if math.isnan(completed):
                 state.get_mutable_discrete_state(self._completed_index).SetAtIndex(0, t)

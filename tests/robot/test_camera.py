@@ -239,6 +239,7 @@ def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
     from guide_diagram.evaluation.metrics import slope_error_summary
     from guide_diagram.robot import model as robot
     from guide_diagram.robot.camera import add_depth_camera_on_frame
+    from guide_diagram.sim.run_monitor import RunMonitor
 
     builder = DiagramBuilder()
     w = walking.add_walking_robot(builder, PLAYGROUND, None, 1e-3, (start_x, 0.0, 0.0))
@@ -255,8 +256,9 @@ def test_walking_up_and_down_tracks_true_slope(start_x, expected_sign):
     builder.Connect(pose.get_output_port(), estimator.GetInputPort("robot_pose"))
     slope_log = LogVectorOutput(estimator.GetOutputPort("slope"), builder, 0.1)
     pose_log = LogVectorOutput(pose.get_output_port(), builder, 0.1)
+    monitor = builder.AddSystem(RunMonitor(None, 0.0, PLAYGROUND, w.state.size()))
+    builder.Connect(w.state, monitor.GetInputPort("plant_state"))
     simulator = Simulator(builder.Build())
-    walking.add_fall_monitor(simulator, w, PLAYGROUND)
     simulator.AdvanceTo(16.0)
     assert simulator.get_context().get_time() == pytest.approx(16.0)  # no fall
     context = simulator.get_context()
