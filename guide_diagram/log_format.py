@@ -47,10 +47,11 @@ def _umask_mode(fd: int) -> None:
     os.fchmod(fd, 0o666 & ~umask)
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+def _atomic(path: Path, write: Callable[[Path], None], suffix: str = ".tmp") -> None:
+    """``write(tmp)`` a temporary file beside ``path``, then rename it to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     _umask_mode(fd)
     os.close(fd)
     try:
@@ -110,15 +111,6 @@ def write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> None:
 
 
 def figure_path_writer(path: Path, draw: Callable[[Path], None]) -> None:
-    """``draw(tmp)`` saves a figure; it is then renamed to ``path`` (same suffix kept)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    _umask_mode(fd)
-    os.close(fd)
-    try:
-        draw(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """``draw(tmp)`` saves a figure; it is then renamed to ``path`` (the temporary name keeps
+    the suffix, which tells matplotlib the format)."""
+    _atomic(path, draw, suffix=Path(path).suffix)
