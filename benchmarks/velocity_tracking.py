@@ -64,6 +64,8 @@ FIRST_STEP = 2.0
 STEP_SPACING = 2.5 * GAIT_PERIOD + GAIT_PERIOD / N_STEPS  # phase advances by T / 8
 WINDOW = (-0.25, 1.2)
 SPEED = 0.5
+#: Plant step (s); ``--time-step`` sets it.
+TIME_STEP = 1e-3
 
 
 def _crossing(ta: np.ndarray, ya: np.ndarray, k: int) -> float:
@@ -102,7 +104,8 @@ def step_response(axis: str, params: TrotParams | None = None) -> dict[str, Any]
     times = [FIRST_STEP + k * STEP_SPACING for k in range(N_STEPS)]
     steps = [(t, up if k % 2 == 0 else base) for k, t in enumerate(times)]
     duration = times[-1] + WINDOW[1] + 0.05
-    logs, summary = simulate_walk(base, duration=duration, command_steps=steps, params=params)
+    logs, summary = simulate_walk(base, duration=duration, command_steps=steps, params=params,
+                                  time_step=TIME_STEP)
     t, v = logs["t"], logs["v_B"][:, index]
     dt = t[1] - t[0]
     n0, n1 = round(WINDOW[0] / dt), round(WINDOW[1] / dt)
@@ -154,7 +157,8 @@ def _stride_mean(t: np.ndarray, v: np.ndarray, mask: np.ndarray) -> float:
 
 def slope_walk(name: str, params: TrotParams | None = None) -> dict[str, Any]:
     if name == "flat":
-        logs, summary = simulate_walk((SPEED, 0, 0), duration=15.0, params=params)
+        logs, summary = simulate_walk((SPEED, 0, 0), duration=15.0, params=params,
+                                      time_step=TIME_STEP)
         mask = logs["t"] >= 3.0
     else:
         terrain = TerrainParams(layout="playground")
@@ -165,6 +169,7 @@ def slope_walk(name: str, params: TrotParams | None = None) -> dict[str, Any]:
             duration=26.0,
             start_pose=(x0, 0.0, 0.0),
             params=params,
+            time_step=TIME_STEP,
         )
         x = logs["p_B"][:, 0]
         mask = (x >= window[0]) & (x <= window[1])
@@ -181,7 +186,8 @@ def slope_walk(name: str, params: TrotParams | None = None) -> dict[str, Any]:
 
 def pull(name: str, params: TrotParams | None = None) -> dict[str, Any]:
     force = (-50.0, 0.0, 0.0) if name == "behind_50N" else (0.0, 30.0, 0.0)
-    logs, summary = simulate_walk((SPEED, 0, 0), duration=15.0, handle_force_W=force, params=params)
+    logs, summary = simulate_walk((SPEED, 0, 0), duration=15.0, handle_force_W=force, params=params,
+                                  time_step=TIME_STEP)
     mask = logs["t"] >= 3.0
     return {
         "fell": bool(summary["fell"]),
@@ -238,8 +244,12 @@ def main() -> None:
     parser.add_argument("parts", nargs="*", default=["steps", "slopes", "pulls"])
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "out"))
     parser.add_argument("--period", type=float, default=None, help="controller tick (s)")
+    parser.add_argument("--time-step", type=float, default=None, help="plant step (s)")
     parser.add_argument("--axes", nargs="*", default=list(STEP_AXES))
     args = parser.parse_args()
+    global TIME_STEP
+    if args.time_step is not None:
+        TIME_STEP = args.time_step
     os.makedirs(args.out, exist_ok=True)
     params = None if args.period is None else TrotParams(period=args.period)
     results: dict[str, Any] = {}

@@ -49,6 +49,6 @@ def test_closed_loop_keys_are_unique_identifiers_with_t_first_and_fell():
 
 def test_the_ideal_diagram_logs_every_closed_loop_key():
     built = build_guide_diagram(load_scenario("stop-force-ideal"))
-    missing = set(CLOSED_LOOP_KEYS) - set(built.loggers) - ADDED_BY_THE_RUNNER
+    missing = set(CLOSED_LOOP_KEYS) - set(built.log_keys) - ADDED_BY_THE_RUNNER
     assert not missing, missing
     # (test_run.py checks that the logs come out every LOG_PERIOD.)

@@ -73,7 +73,7 @@ from guide_diagram.estimation.observer_math import (  # noqa: F401 (re-exported)
     foot_force_from_torques,
     observer_linear_model,
 )
-from guide_diagram.estimation.observer_plant import floating_base_shortcuts
+from guide_diagram.estimation.observer_plant import floating_base_shortcuts, leg_maps
 from guide_diagram.robot.model import FOOT_RADIUS, LEGS
 
 LEG_JOINTS: tuple[str, ...] = ("HAA", "HFE", "KFE")
@@ -102,8 +102,8 @@ class MomentumObserver(LeafSystem):
 
     Discrete at ``period`` (400 Hz default, first tick at t = 0); state groups ``wrench_com``
     (6) and ``wrench`` (3), the outputs, and the memory [initialized (1), rho (6), w_hat (6),
-    previous v (nv), footholds (3 per leg)]. The first tick sets rho_0 = mu of the state it
-    reads (not an initialization event: with sampled output ports, Drake's default, an
+    previous state x (nq + nv), footholds (3 per leg)]. The first tick sets rho_0 = mu of
+    the state it reads (not an initialization event: with sampled output ports, Drake's default, an
     update at t_k already sees the plant's step at t_k, while an initialization event sees
     x_0, which would leave a step of K_o dt m g in the estimate).
 
@@ -192,39 +192,18 @@ class MomentumObserver(LeafSystem):
         self._stance_port = self.DeclareVectorInputPort("stance", max(len(self._legs), 1))
         self._w_index = self.DeclareDiscreteState(6)
         self._wrench_index = self.DeclareDiscreteState(3)
-        self._memory_index = self.DeclareDiscreteState(13 + self._nv + 3 * len(self._legs))
+        nx = self._nq + self._nv
+        self._memory_index = self.DeclareDiscreteState(13 + nx + 3 * len(self._legs))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("wrench_com", self._w_index)
         self.DeclareStateOutputPort("wrench", self._wrench_index)
 
     def _init_leg_maps(self, legs, joint_names, margin) -> None:
-        """Foot frames, and each leg's (velocity, actuator) index pairs, position indices
-        with their limits less ``margin``, and Jacobian column selection."""
-        plant = self._plant
-        B = plant.MakeActuationMatrix()  # nv × nu permutation
+        """Foot frames and each leg's index maps (:func:`~.observer_plant.leg_maps`)."""
         self._legs = tuple(legs)
         self._all = list(range(len(self._legs)))
-        self._feet, self._vu_rows, self._limits, self._v_slice = [], [], [], []
-        for leg in self._legs:
-            self._feet.append(plant.GetFrameByName(f"{leg}_FOOT"))
-            v, u, q, lo, hi = [], [], [], [], []
-            for jn in joint_names:
-                joint = plant.GetJointByName(f"{leg}_{jn}")
-                if joint.num_velocities() != 1:
-                    raise ValueError(f"joint {leg}_{jn} must have one velocity")
-                v.append(joint.velocity_start())
-                q.append(joint.position_start())
-                lo.append(float(joint.position_lower_limits()[0]) + margin)
-                hi.append(float(joint.position_upper_limits()[0]) - margin)
-                cols = np.flatnonzero(B[v[-1]])
-                if cols.size != 1:
-                    raise ValueError(f"joint {leg}_{jn} must have exactly one actuator")
-                u.append(int(cols[0]))
-            self._vu_rows.append(list(zip(v, u, strict=True)))
-            self._limits.append((q, lo, hi))
-            # Column selection of the leg's Jacobian block: a slice when its speeds are adjacent.
-            adjacent = all(b - a == 1 for a, b in zip(v, v[1:], strict=False))
-            self._v_slice.append(slice(v[0], v[0] + len(v)) if adjacent else np.array(v))
+        self._feet, self._vu_rows, self._limits, self._v_slice = leg_maps(
+            self._plant, self._legs, joint_names, margin)
 
     def _check_floating_base(self) -> None:
         """The floating-base shortcuts (:func:`floating_base_shortcuts`), checked once."""
@@ -333,7 +312,13 @@ class MomentumObserver(LeafSystem):
 
     def _momentum_and_h(self, x: np.ndarray, q: list, u: list, flags: list, vdot, n_W: list):
         """mu, h, p_WG (lists) and the foot-frame origins of the legs (None for legs not
-        computed) at state x (``q`` = x as a list); sets the observer's plant context to x."""
+        computed), all at state x (``q`` = x as a list); sets the observer's context to x."""
+        mu, p_WG = self._momentum(x)
+        h, origins = self._h(q, u, flags, vdot, n_W, p_WG)
+        return mu, h, p_WG, origins
+
+    def _momentum(self, x) -> tuple[list, list]:
+        """Centroidal momentum mu = [m v_G; k_G] and p_WG (lists); sets the context to x."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         if self._whole_plant:
@@ -343,12 +328,16 @@ class MomentumObserver(LeafSystem):
             p = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
             L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p)
         k0, k1, k2, l0, l1, l2 = L.get_coeffs().tolist()  # Drake's order [k_G; m v_G]
-        mu, p_WG = [l0, l1, l2, k0, k1, k2], p.tolist()
+        return [l0, l1, l2, k0, k1, k2], p.tolist()
+
+    def _h(self, q: list, u: list, flags: list, vdot, n_W: list, p_WG: list):
+        """h (gravity + the ground reactions' wrench about p_WG) and the foot-frame origins
+        of the legs computed, at the state the context holds (``q`` its list)."""
         nl = len(self._legs)
         origins = [None] * nl
         legs = [i for i in range(nl) if flags[i]] if self._contact_legs == "stance" else self._all
         if not legs:
-            return mu, list(self._h_gravity), p_WG, origins
+            return list(self._h_gravity), origins
         J, points, leg_origins = self._leg_kinematics(legs, n_W)
         forces, regular = om.leg_forces(J, self._leg_rhs(legs, self._rhs(vdot), u))
         every = legs is self._all
@@ -363,18 +352,23 @@ class MomentumObserver(LeafSystem):
         )
         for i, origin in zip(legs, leg_origins, strict=True):
             origins[i] = origin
-        h = om.centroidal_h(self._h_gravity, p_WG, points, forces, counted)
-        return mu, h, p_WG, origins
+        return om.centroidal_h(self._h_gravity, p_WG, points, forces, counted), origins
 
     # -- events -----------------------------------------------------------------------
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
+        """Tick k (eqs. 5-6 in discrete time). x_k results from the plant's step from
+        x_{k-1} under the torques read now, so h's model terms (the legs' M v_dot + C v -
+        tau_g, Jacobians, the CoM) are taken at x_{k-1} with v_dot = (v_k - v_{k-1}) / dt,
+        the linearisation point of the plant's semi-implicit step (at x_k they leave a
+        trotting bias of about 1.2 N at a 2.5 ms step, 0.9 N at 1 ms); mu is x_k's."""
         x = self._state_port.Eval(context)
         xl = x.tolist()
         u = self._torque_port.Eval(context).tolist()
         nl, nq, nv = len(self._legs), self._nq, self._nv
+        nx = nq + nv
         flags = [s > 0.5 for s in self._stance_port.Eval(context).tolist()[:nl]]
         memory = context.get_discrete_state(self._memory_index).get_value()
-        m = memory.tolist()  # [initialized, rho (6), w (6), v_prev (nv), footholds (3 nl)]
+        m = memory.tolist()  # [initialized, rho (6), w (6), x_prev (nq + nv), footholds]
         first = m[0] < 0.5
         vdot = None
         if first:  # the robot starts standing: every foot is a foothold
@@ -389,10 +383,16 @@ class MomentumObserver(LeafSystem):
                 round(context.get_time() / self._period) % len(steps)
             ]
             if self._full_dynamics:
-                vdot = (x[nq:] - memory[13 : 13 + nv]) * (1.0 / dt)
-            footholds = m[13 + nv :]
+                vdot = (x[nq:] - memory[13 + nq : 13 + nx]) * (1.0 / dt)
+            footholds = m[13 + nx :]
         n_W = frames.ground_normal_flat(footholds)
-        mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
+        if first:
+            mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
+        else:  # h where the plant's last step started (x_{k-1}), mu at x_k
+            x_prev = memory[13 : 13 + nx]
+            _, p_WG_prev = self._momentum(x_prev)
+            h, origins = self._h(m[13 : 13 + nx], u, flags, vdot, n_W, p_WG_prev)
+            mu, p_WG = self._momentum(x)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
             if flags[i] and origins[i] is not None:
                 footholds[3 * i : 3 * i + 3] = origins[i]
@@ -409,7 +409,7 @@ class MomentumObserver(LeafSystem):
         discrete_state.set_value(self._w_index, w)
         discrete_state.set_value(
             self._wrench_index, frames.planar_wrench_at_base(w, p_WG, p_WB, yaw))
-        discrete_state.set_value(self._memory_index, [1.0] + rho + w + xl[nq:] + footholds)
+        discrete_state.set_value(self._memory_index, [1.0] + rho + w + xl + footholds)
         return _SUCCEEDED
 
 

@@ -54,3 +54,34 @@ def floating_base_shortcuts(
     yaw_error = frames.yaw_of_quaternion(*q[:4]) - frames.yaw_of_rotation(X_WB.rotation().matrix())
     base_q = k if np.allclose(q[4:], X_WB.translation()) and abs(yaw_error) < 1e-12 else None
     return gravity_shift, base_q
+
+
+def leg_maps(plant: MultibodyPlant, legs, joint_names, margin: float):
+    """Per leg: the foot frame ``{leg}_FOOT``; (velocity index, actuator index) pairs of its
+    joints ``{leg}_{joint}``; their position indices with the limits less ``margin``; and
+    the column selection of its Jacobian block (a slice when its speeds are adjacent).
+
+    Returns (feet, vu_rows, limits, v_slice), lists in the order of ``legs``.
+    """
+    B = plant.MakeActuationMatrix()  # nv x nu permutation
+    feet, vu_rows, limits, v_slice = [], [], [], []
+    for leg in legs:
+        feet.append(plant.GetFrameByName(f"{leg}_FOOT"))
+        v, u, q, lo, hi = [], [], [], [], []
+        for jn in joint_names:
+            joint = plant.GetJointByName(f"{leg}_{jn}")
+            if joint.num_velocities() != 1:
+                raise ValueError(f"joint {leg}_{jn} must have one velocity")
+            v.append(joint.velocity_start())
+            q.append(joint.position_start())
+            lo.append(float(joint.position_lower_limits()[0]) + margin)
+            hi.append(float(joint.position_upper_limits()[0]) - margin)
+            cols = np.flatnonzero(B[v[-1]])
+            if cols.size != 1:
+                raise ValueError(f"joint {leg}_{jn} must have exactly one actuator")
+            u.append(int(cols[0]))
+        vu_rows.append(list(zip(v, u, strict=True)))
+        limits.append((q, lo, hi))
+        adjacent = all(b - a == 1 for a, b in zip(v, v[1:], strict=False))
+        v_slice.append(slice(v[0], v[0] + len(v)) if adjacent else np.array(v))
+    return feet, vu_rows, limits, v_slice

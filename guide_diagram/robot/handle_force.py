@@ -47,7 +47,7 @@ class HandleForce(LeafSystem):
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce_[float]()]),
             self._calc_spatial_forces,
             # Only the force: the grip point is fixed in the body frame, so the list is
-            # rebuilt when the force changes (the user's is held at 200 Hz), not every step.
+            # rebuilt when the force changes (the user's is held at 100 Hz), not every step.
             prerequisites_of_calc={self._force_port.ticket()},
         )
 

@@ -13,8 +13,8 @@ the numbers come from).  Names every other module relies on:
 - ``front_camera`` frame on the base at (0.484, 0.018, -0.042) m, Drake camera convention
   (+z optical axis forward and 30 deg down, +x right, +y down).
 
-The plant is discrete (1 ms by default) with SAP and point contact set explicitly (TAMSI
-ignores PD gains and is deprecated).
+The plant is discrete (2.5 ms by default, :data:`PLANT_TIME_STEP`) with SAP and point
+contact set explicitly (TAMSI ignores PD gains and is deprecated).
 """
 
 
@@ -64,6 +64,11 @@ P_B_HFE: np.ndarray = np.array(
 KNEE_OUTBOARD = 0.100
 #: Effort limit of every joint (N m).
 EFFORT_LIMIT = 80.0
+
+#: The plant's default step (s): 2.5 ms, one step per tick of the 400 Hz locomotion
+#: controller and momentum observer (ANYmal's rate), so every sample they read is a plant
+#: state and every torque they hold acts for exactly one step.
+PLANT_TIME_STEP = 2.5e-3
 
 #: Nominal standing height of the base frame above flat ground (m).
 NOMINAL_BASE_HEIGHT = 0.55
@@ -151,8 +156,9 @@ class PlantParams:
     """The MultibodyPlant's discretisation and contact (``MultibodyPlantConfig`` fields).
 
     Attributes:
-        time_step: plant period [s]; 1 ms with SAP is the project's default (every walking
-            and observer target was measured there).
+        time_step: plant period [s]; :data:`PLANT_TIME_STEP` (2.5 ms, one step per 400 Hz
+            controller tick) with SAP is the project's default (every walking and observer
+            target is measured there; docs/design.md gives the numbers at 1 ms too).
         contact_model: ``point`` (the default: foot spheres on the terrain boxes).
         discrete_contact_approximation: ``sap`` (the default; TAMSI ignores the
             ``PdControllerGains`` of the standing benchmarks and is deprecated).
@@ -164,7 +170,7 @@ class PlantParams:
             the simulated plant (it sees the payload). 0 (default): no mismatch.
     """
 
-    time_step: float = 1e-3
+    time_step: float = PLANT_TIME_STEP
     contact_model: str = "point"
     discrete_contact_approximation: str = "sap"
     model_mismatch: float = 0.0
@@ -185,7 +191,7 @@ class PlantParams:
 
 def add_plant(
     builder: DiagramBuilder,
-    time_step: float = 1e-3,
+    time_step: float = PLANT_TIME_STEP,
     terrain: Any = None,
     finalize: bool = True,
     params: PlantParams | None = None,
@@ -193,7 +199,7 @@ def add_plant(
     """Adds the discrete SAP plant with the guide dog and the terrain to ``builder``.
 
     Args:
-        time_step: plant period (s); 1 ms is the project's default (ignored when
+        time_step: plant period (s); :data:`PLANT_TIME_STEP` is the project's default (ignored when
             ``params`` is given).
         params: the plant's time step and contact settings (default :class:`PlantParams`
             with ``time_step``).
@@ -227,7 +233,7 @@ def add_standing_plant(
     builder: DiagramBuilder,
     kp: float,
     kd: float,
-    time_step: float = 1e-3,
+    time_step: float = PLANT_TIME_STEP,
     terrain: Any = None,
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """The plant of :func:`add_plant` held at the nominal joint angles by its own C++ PD.
@@ -288,7 +294,7 @@ def add_payload(plant: MultibodyPlant, model: ModelInstanceIndex, mass: float) -
     plant.WeldFrames(plant.GetFrameByName(BASE_BODY, model), body.body_frame(), PAYLOAD_POSE_B)
 
 
-def nominal_model_plant(time_step: float = 1e-3) -> MultibodyPlant:
+def nominal_model_plant(time_step: float = PLANT_TIME_STEP) -> MultibodyPlant:
     """The robot as its estimators know it: the nominal model alone (no terrain, no
     payload, no scene graph), finalized; same state layout as the simulated plant."""
     plant = MultibodyPlant(time_step)

@@ -50,6 +50,8 @@ class WalkingRobot:
     joint_torques: OutputPort
     stance: OutputPort
     applied_spatial_force: InputPort
+    #: The locomotion controller's state input (plant state or the drives' readings).
+    controller_state: InputPort | None = None
 
 
 def _ground_height(terrain: Any, x: float, y: float) -> float:
@@ -68,9 +70,10 @@ def add_walking_robot(
     builder: DiagramBuilder,
     terrain: Any = None,
     params: TrotParams | None = None,
-    time_step: float = 1e-3,
+    time_step: float = robot.PLANT_TIME_STEP,
     start_pose: Sequence[float] = (0.0, 0.0, 0.0),
     plant_params: robot.PlantParams | None = None,
+    controller_reads_plant_state: bool = True,
 ) -> WalkingRobot:
     """Adds plant + terrain + locomotion controller to ``builder`` and wires the loop.
 
@@ -82,10 +85,13 @@ def add_walking_robot(
             above the terrain there.
         plant_params: the plant's settings (``Scenario.plant``; ``time_step`` is then
             ignored), e.g. its ``model_mismatch``.
+        controller_reads_plant_state: wire the plant state to the controller's ``state``
+            input (exact senses); False leaves it for the caller (the drives' readings,
+            :class:`~guide_diagram.robot.proprioception.Proprioception`).
 
     Returns:
         the :class:`WalkingRobot`; its ``velocity_command`` and ``applied_spatial_force``
-        inputs are left unconnected.
+        inputs (and ``controller_state``, unless wired) are left unconnected.
     """
     plant, scene_graph, model = robot.add_plant(builder, time_step=time_step, terrain=terrain,
                                                 params=plant_params)
@@ -94,7 +100,8 @@ def add_walking_robot(
         plant, model, x=x, y=y, yaw=yaw, ground_z=_ground_height(terrain, x, y)
     )
     controller = builder.AddSystem(LocomotionController(plant, model, params))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
+    if controller_reads_plant_state:
+        builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(
         controller.GetOutputPort("joint_torques"), plant.get_actuation_input_port(model)
     )
@@ -108,6 +115,7 @@ def add_walking_robot(
         joint_torques=controller.GetOutputPort("joint_torques"),
         stance=controller.GetOutputPort("stance"),
         applied_spatial_force=plant.get_applied_spatial_force_input_port(),
+        controller_state=controller.GetInputPort("state"),
     )
 
 

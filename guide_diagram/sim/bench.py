@@ -29,7 +29,8 @@ STAND_KP = 300.0
 STAND_KD = 8.0
 
 
-def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = None) -> float:
+def rtf_physics(duration: float = 5.0, time_step: float = robot.PLANT_TIME_STEP,
+                terrain: Any = None) -> float:
     """Real-time factor of the plant standing under the actuators' C++ PD controllers."""
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
@@ -42,7 +43,7 @@ def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = N
     return duration / (time.perf_counter() - start)
 
 
-def rtf_walk(duration: float = 5.0, time_step: float = 1e-3,
+def rtf_walk(duration: float = 5.0, time_step: float = robot.PLANT_TIME_STEP,
              period: float | None = None) -> float:
     """Real-time factor of the trot controller (tick ``period``, default TrotParams') walking
     0.5 m/s, flat."""
@@ -76,7 +77,8 @@ def rtf_full(duration: float = 5.0) -> dict[str, float]:
 
 
 def run_bench(
-    duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1, full: bool = True
+    duration: float = 5.0, time_step: float = robot.PLANT_TIME_STEP, repeats: int = 1,
+    full: bool = True,
 ) -> dict[str, float]:
     """The real-time factors measured in one run, and their ratios.
 

@@ -138,15 +138,19 @@ def _add_proprioception(
     builder: DiagramBuilder, scenario: Scenario, walking
 ) -> tuple[OutputPort, OutputPort]:
     """The drives' readings (``senses.proprioception``, seeded with the scenario's seed) of
-    state and torques, or the exact ones. Only the observer reads them (the locomotion
-    controller is wired to the plant state inside ``add_walking_robot``)."""
+    state and torques, or the exact ones. The locomotion controller and the observer both
+    read the measured state (joint angles and speeds with the encoders' noise; the base
+    pose and twist exact, from an ideal state estimator); the observer reads the measured
+    torques."""
     params = scenario.senses.proprioception
     if not params.enabled:
+        builder.Connect(walking.state, walking.controller_state)
         return walking.state, walking.joint_torques
     drives = builder.AddNamedSystem("proprioception", Proprioception(
         walking.plant, params, seed=scenario.seed, period=walking.plant.time_step()))
     builder.Connect(walking.state, drives.GetInputPort("state"))
     builder.Connect(walking.joint_torques, drives.GetInputPort("joint_torques"))
+    builder.Connect(drives.GetOutputPort("measured_state"), walking.controller_state)
     return drives.GetOutputPort("measured_state"), drives.GetOutputPort("measured_torques")
 
 
@@ -156,7 +160,8 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
     walking = add_walking_robot(builder, scenario.terrain, params=scenario.trot,
-                                start_pose=scenario.start_pose, plant_params=scenario.plant)
+                                start_pose=scenario.start_pose, plant_params=scenario.plant,
+                                controller_reads_plant_state=False)
     plant, model = walking.plant, walking.model
     builder.Connect(command, walking.velocity_command)
     base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.geometry import Meshcat, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink
 
 from guide_diagram.control.admittance import AdmittanceParams, VariableAdmittance
 from guide_diagram.control.path import Path
@@ -54,8 +55,23 @@ class GuideDiagram:
     scenario: Scenario
     admittance_params: AdmittanceParams
     path: Path
-    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    #: The one 100 Hz logger of every logged signal (None without loggers) and the columns
+    #: of each signal in its samples.
+    logger: VectorLogSink | None = None
+    log_columns: dict[str, slice] = field(default_factory=dict)
     walking: object | None = None
+
+    @property
+    def log_keys(self) -> list[str]:
+        """The keys of the logged signals (those of log.npz but ``t``)."""
+        return list(self.log_columns)
+
+    def logged_values(self, root_context) -> dict[str, np.ndarray]:
+        """Each logged signal's value in ``root_context`` (the logger's input, split)."""
+        if self.logger is None:
+            return {}
+        value = self.logger.get_input_port().Eval(self.logger.GetMyContextFromRoot(root_context))
+        return {key: value[cols] for key, cols in self.log_columns.items()}
 
 
 def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
@@ -67,13 +83,22 @@ def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
     return params.resolved()
 
 
-def _add_loggers(builder: DiagramBuilder, ports: dict[str, OutputPort]) -> dict[str, VectorLogSink]:
-    loggers = {}
-    for key, port in ports.items():
-        logger = LogVectorOutput(port, builder, publish_period=LOG_PERIOD)
-        logger.set_name(f"log_{key}")
-        loggers[key] = logger
-    return loggers
+def _add_logger(
+    builder: DiagramBuilder, ports: dict[str, OutputPort]
+) -> tuple[VectorLogSink, dict[str, slice]]:
+    """One logger of every port, through a Multiplexer: one publish event per log period
+    for the whole diagram instead of one per signal (a logger each costs about as much as
+    a small Python system in event dispatch). Returns the logger and each key's columns."""
+    sizes = [port.size() for port in ports.values()]
+    mux = builder.AddNamedSystem("log_mux", Multiplexer(sizes))
+    columns, start = {}, 0
+    for i, (key, port) in enumerate(ports.items()):
+        builder.Connect(port, mux.get_input_port(i))
+        columns[key] = slice(start, start + sizes[i])
+        start += sizes[i]
+    logger = LogVectorOutput(mux.get_output_port(), builder, publish_period=LOG_PERIOD)
+    logger.set_name("log")
+    return logger, columns
 
 
 def add_slope_estimator(
@@ -115,7 +140,7 @@ def build_guide_diagram(
 ) -> GuideDiagram:
     """Wire the closed loop for ``scenario`` (validated first); see docs/design.md.
 
-    ``with_loggers=False`` leaves out the 100 Hz loggers (e.g. to draw the diagram);
+    ``with_loggers=False`` leaves out the 100 Hz logger (e.g. to draw the diagram);
     ``meshcat`` adds a MeshcatVisualizer (30 Hz), draws the path and adds a
     :class:`~guide_diagram.sim.scene_overlay.SceneOverlay` (user, forces, p_R, p_C, slope).
 
@@ -223,7 +248,7 @@ def build_guide_diagram(
     }
     if meshcat is not None:
         add_scene_overlay(builder, meshcat, scenario.terrain, log_ports)
-    loggers = _add_loggers(builder, log_ports) if with_loggers else {}
+    logger, log_columns = _add_logger(builder, log_ports) if with_loggers else (None, {})
     add_run_monitor(  # ends the run on a fall, a runaway or a completed path
         builder, path.length - COMPLETION_TOLERANCE, path.speed, scenario.terrain,
         reference.GetOutputPort("arc_length"),
@@ -248,4 +273,5 @@ def build_guide_diagram(
         builder.ExportOutput(port, name)
     diagram = builder.Build()
     diagram.set_name(f"guide_dog[{scenario.name}]")
-    return GuideDiagram(diagram, scenario, adm, path, loggers, walking=body.walking)
+    return GuideDiagram(diagram, scenario, adm, path, logger, log_columns,
+                        walking=body.walking)

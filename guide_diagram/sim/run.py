@@ -58,16 +58,14 @@ def check_duration(duration: object) -> float:
 
 
 def collect_logs(built: GuideDiagram, context) -> dict[str, np.ndarray]:
-    """The loggers' samples as arrays keyed like log.npz (N, or N x size)."""
+    """The logger's samples as arrays keyed like log.npz (N, or N x size)."""
+    log = built.logger.FindLog(context)
+    data = log.data().T
     logs: dict[str, np.ndarray] = {}
-    t = None
-    for key, logger in built.loggers.items():
-        log = logger.FindLog(context)
-        data = log.data().T.copy()
-        if t is None:
-            t = log.sample_times().copy()
-        logs[key] = data[:, 0] if data.shape[1] == 1 else data
-    logs["t"] = t
+    for key, cols in built.log_columns.items():
+        block = data[:, cols]
+        logs[key] = block[:, 0].copy() if block.shape[1] == 1 else block.copy()
+    logs["t"] = log.sample_times().copy()
     return logs
 
 

@@ -20,6 +20,7 @@ from guide_diagram.evaluation.walk_metrics import planar_logs, walk_summary
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.locomotion.trot_params import TrotParams
+from guide_diagram.robot.model import PLANT_TIME_STEP
 from guide_diagram.robot.walking import _ground_height_array, add_walking_robot
 from guide_diagram.sim.run_monitor import RunMonitor
 
@@ -31,7 +32,7 @@ def simulate_walk(
     start_pose: Sequence[float] = (0.0, 0.0, 0.0),
     handle_force_W: Sequence[float] | None = None,
     params: TrotParams | None = None,
-    time_step: float = 1e-3,
+    time_step: float = PLANT_TIME_STEP,
     command_steps: Sequence[tuple[float, Sequence[float]]] = (),
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Walks with a constant velocity command and returns (logs, summary).

@@ -35,6 +35,8 @@ G = 9.81
 
 def tobler_speed(theta: ArrayLike) -> np.ndarray | float:
     """Tobler's hiking speed [m/s] on a grade ``theta`` [rad] (positive uphill)."""
+    if isinstance(theta, float | int):  # the user's 200 Hz path: plain floats
+        return 6.0 * math.exp(-3.5 * abs(math.tan(theta) + 0.05)) / 3.6
     theta = np.asarray(theta, float)
     w = 6.0 * np.exp(-3.5 * np.abs(np.tan(theta) + 0.05)) / 3.6
     return float(w) if w.ndim == 0 else w

@@ -24,7 +24,7 @@ along the user's velocity rides on the handle force. The user starts at rest, ha
 
 *The user feels the slope* (``feels_slope``, on by default; :mod:`grade_walking` has the
 measured relations and their sources). They walk on the terrain: their position is 3-D,
-z the terrain height under them (``terrain.height_at``). The grade theta they feel under
+z the terrain height under them (``terrain.height_at_point``). The grade theta they feel under
 their feet (the world's truth, along their walking direction: their velocity when faster
 than 0.1 m/s, else the handle's heading) scales their preferred speed by Tobler's hiking
 function, W(theta) / W(0) (0.59 at +8.5 deg, 0.84 at -8.5 deg). Downhill (the grade along
@@ -44,7 +44,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from guide_diagram.validation import finite, in_range, non_negative, positive, require
 from guide_diagram.world.grade_walking import lean_force, tobler_speed_factor
-from guide_diagram.world.terrain import TerrainParams, height_at, slope_at
+from guide_diagram.world.terrain import TerrainParams, height_at_point, slope_at_point
 
 HUMAN_EVENT_KINDS = ("stop", "hold_back", "pull_back")
 
@@ -96,6 +96,12 @@ class HumanParams:
     robot, still pushed by the lagging low-passed estimate (eq. of Sec. V, 1 s time
     constant), rolled back at 0.11 m/s after stopping; 0.1 s rolls back at 0.08 m/s.
 
+    ``period`` 0.01 s: the user is updated at 100 Hz, the admittance loop's rate (human
+    motion and arm forces have their content below a few hertz; with the arm damping over
+    the robot's mass D dt / m = 0.05 and over the user's D dt / m = 0.03, the explicit
+    coupling is far from its stability limit of 2). 200 Hz, the first choice, gave the
+    same stops (docs/design.md) at twice the cost.
+
     ``feels_slope``: the grade scales the preferred speed (Tobler) and downhill the user
     pushes on the handle with ``lean_gain`` (fraction of the downhill component of their
     weight) up to ``lean_max`` [N] (module docstring); False: the planar walker of before,
@@ -115,7 +121,7 @@ class HumanParams:
     hold_time_constant: float = 2.0
     gait_frequency: float = 1.8
     oscillation_amplitude: float = 3.0
-    period: float = 0.005
+    period: float = 0.01
     feels_slope: bool = True
     lean_gain: float = 0.2
     lean_max: float = 40.0
@@ -271,7 +277,7 @@ def felt_grade(terrain: TerrainParams | None, p: np.ndarray, heading: float) -> 
     """Grade [rad] of the terrain at p = (x, y) along ``heading`` (0 without terrain)."""
     if terrain is None:
         return 0.0
-    return float(slope_at(terrain, p[0], p[1], heading))
+    return slope_at_point(terrain, float(p[0]), float(p[1]), heading)
 
 
 class HumanModel(LeafSystem):
@@ -291,8 +297,8 @@ class HumanModel(LeafSystem):
     ``grip_state`` = (x, y, v_x, v_y, yaw) of the grip in F_W (yaw: the handle's heading).
     ``force`` is the force of the hand on the grip in F_W (3, z = 0), computed at each
     update from the grip state and the new walker state and held for one period (a
-    zero-order hold at 200 Hz: cheap, and with the arm damping over the robot's mass,
-    D dt / m = 0.02, far from any sampling instability). ``human_state`` = (x, y, z): the
+    zero-order hold at 100 Hz: cheap, and with the arm damping over the robot's mass,
+    D dt / m = 0.05, far from any sampling instability). ``human_state`` = (x, y, z): the
     user's (hand's) position in F_W, z the terrain height under it (the ground the user
     walks on; 0 without terrain); ``human_velocity`` = (v_x, v_y); ``grade`` the grade
     felt along the walking direction [rad] (0 unless ``feels_slope``). Discrete at
@@ -333,7 +339,9 @@ class HumanModel(LeafSystem):
         self.DeclareStateOutputPort("grade", self._grade_index)
 
     def _height(self, p: np.ndarray) -> float:
-        return 0.0 if self._terrain is None else float(height_at(self._terrain, p[0], p[1]))
+        if self._terrain is None:
+            return 0.0
+        return height_at_point(self._terrain, float(p[0]), float(p[1]))
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
         p = self._params

@@ -44,7 +44,7 @@ n_H = R_z(-heading) n_W, and
 positive uphill in the heading direction.
 """
 
-import dataclasses
+import bisect
 import functools
 import math
 from dataclasses import dataclass
@@ -131,6 +131,11 @@ class Profile:
     z: np.ndarray
     angle: np.ndarray
 
+    def __post_init__(self) -> None:  # plain-float copies for the scalar queries
+        object.__setattr__(self, "x_list", self.x.tolist())
+        object.__setattr__(self, "z_list", self.z.tolist())
+        object.__setattr__(self, "angle_list", self.angle.tolist())
+
     @property
     def height(self) -> float:
         """Height of the plateau (m)."""
@@ -140,9 +145,10 @@ class Profile:
 def profile(params: TerrainParams) -> Profile:
     """Breakpoints and piece angles of the playground's height profile along x_W.
 
-    Cached on the parameter values (ground-truth logging asks for it at 100 Hz).
+    Cached on the parameter values (the user asks for it at 200 Hz; the fields are all
+    scalars, so a shallow tuple of them is the key).
     """
-    return _profile_cached(dataclasses.astuple(params))
+    return _profile_cached(tuple(vars(params).values()))
 
 
 @functools.lru_cache(maxsize=32)
@@ -250,6 +256,40 @@ def slope_at(
     n_Hx = np.cos(heading) * n_W[..., 0] + np.sin(heading) * n_W[..., 1]
     phi = np.arctan2(-n_Hx, n_W[..., 2])
     return float(phi) if phi.ndim == 0 else phi
+
+
+def _piece_at(params: TerrainParams, prof: Profile, x: float, y: float) -> int:
+    """Index of the profile piece under (x, y) (one-sided at edges as :func:`normal_at`),
+    or -1 off the strip."""
+    xs = prof.x
+    if xs.size == 0 or abs(y - params.slope_center_y) > 0.5 * params.slope_width:
+        return -1
+    if not xs[0] <= x <= xs[-1]:
+        return -1
+    return min(bisect.bisect_right(prof.x_list, x) - 1, prof.angle.size - 1)
+
+
+def height_at_point(params: TerrainParams, x: float, y: float) -> float:
+    """:func:`height_at` of one point, in plain floats (the simulated user calls it at
+    200 Hz, where numpy's per-call cost would dominate)."""
+    prof = profile(params)
+    k = _piece_at(params, prof, x, y)
+    if k < 0:
+        return 0.0
+    x0, z0 = prof.x_list[k], prof.z_list[k]
+    x1, z1 = prof.x_list[k + 1], prof.z_list[k + 1]
+    return z0 + (z1 - z0) * (x - x0) / (x1 - x0) if x1 > x0 else z0
+
+
+def slope_at_point(params: TerrainParams, x: float, y: float, heading: float) -> float:
+    """:func:`slope_at` of one point and heading, in plain floats."""
+    prof = profile(params)
+    k = _piece_at(params, prof, x, y)
+    if k < 0:
+        return 0.0
+    angle = prof.angle_list[k]
+    n_Hx = -math.cos(heading) * math.sin(angle)
+    return math.atan2(-n_Hx, math.cos(angle))
 
 
 # Distance (m) from the base origin to where the front camera's optical axis meets flat

@@ -206,7 +206,7 @@ def test_structure():
     ctx = obs.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 3
     sizes = [ctx.get_discrete_state(i).size() for i in range(3)]
-    assert sizes == [6, 3, 1 + 6 + 6 + plant.num_velocities() + 12]
+    assert sizes == [6, 3, 1 + 6 + 6 + plant.num_multibody_states() + 12]
     assert ctx.num_continuous_states() == 0
     assert not obs.HasAnyDirectFeedthrough()
     assert obs.mass == pytest.approx(30.0 + 4 * 3.0)

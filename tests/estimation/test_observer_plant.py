@@ -46,3 +46,20 @@ def test_no_shortcuts_without_a_floating_base():
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     assert floating_base_shortcuts(plant, ctx, base, MultibodyForces(plant), 50.0) == (None, None)
+
+
+def test_leg_maps_of_the_guide_dog():
+    """Each leg's joints map to one velocity and one actuator, speeds adjacent (a slice)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from guide_diagram.estimation.observer_plant import leg_maps
+    from guide_diagram.robot import model as robot
+
+    plant, _, _ = robot.add_plant(DiagramBuilder())
+    feet, vu_rows, limits, v_slice = leg_maps(plant, robot.LEGS, ("HAA", "HFE", "KFE"), 0.02)
+    assert [f.name() for f in feet] == list(robot.FOOT_FRAMES)
+    B = plant.MakeActuationMatrix()
+    for rows, (q, lo, hi), cols in zip(vu_rows, limits, v_slice, strict=True):
+        assert len(rows) == 3 and all(B[v, u] == 1.0 for v, u in rows)
+        assert isinstance(cols, slice) and cols.stop - cols.start == 3
+        assert all(a < b for a, b in zip(lo, hi, strict=True)) and len(q) == 3

@@ -100,8 +100,7 @@ def test_loop_builds_without_algebraic_loops():
     assert diagram.num_input_ports() == 0  # closed: nothing left unconnected outside
     # Every logged signal evaluates in a default context (the state at t = 0).
     context = diagram.CreateDefaultContext()
-    values = {key: logger.get_input_port().Eval(logger.GetMyContextFromRoot(context))
-              for key, logger in built.loggers.items()}
+    values = built.logged_values(context)
     for key in ("p_B", "p_R", "p_C"):
         np.testing.assert_array_equal(values[key], [0.0, 0.0, 0.0], err_msg=key)
     np.testing.assert_array_equal(values["w_hat"], 0.0)

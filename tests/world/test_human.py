@@ -34,7 +34,7 @@ from guide_diagram.world.human import (
     walking_mode,
 )
 
-DT = 0.005  # HumanParams.period default
+DT = 0.005  # the period the timing tests pin (the default is 0.01 s)
 #: A walker so heavy that the arm force does not move it (isolates the walking law).
 IMMOVABLE = 1e12
 
@@ -288,7 +288,7 @@ def test_invalid_params_raise_in_the_constructor():
 def test_a_step_in_the_pull_is_felt_exactly_reaction_delay_later(delay):
     """Grip jumps 10 m ahead at t = 1.0025 s (between two updates, after the ring buffer has
     wrapped around); the immovable walker starts walking exactly delay later."""
-    p = HumanParams(mass=IMMOVABLE, reaction_delay=delay, oscillation_amplitude=0.0)
+    p = HumanParams(mass=IMMOVABLE, reaction_delay=delay, oscillation_amplitude=0.0, period=DT)
     d = np.array([0.6, 0.8])
     t_step = 1.0025
     _, _, state_at = _human_with_grip(
@@ -304,7 +304,7 @@ def test_a_step_in_the_pull_is_felt_exactly_reaction_delay_later(delay):
 
 def test_delay_rounds_to_whole_periods_from_the_first_sample():
     """0.2013 s at 5 ms is 40 samples: a pull present from t = 0 is felt from t = 0.2."""
-    p = HumanParams(mass=IMMOVABLE, reaction_delay=0.2013, oscillation_amplitude=0.0)
+    p = HumanParams(mass=IMMOVABLE, reaction_delay=0.2013, oscillation_amplitude=0.0, period=DT)
     _, _, state_at = _human_with_grip(p, _constant_grip(10.0, 0.0, 0.0))
     assert state_at(0.2 - DT / 2)[2] == pytest.approx(0.0, abs=1e-8)
     v1 = DT * p.preferred_speed / p.walk_time_constant
@@ -317,7 +317,7 @@ def test_stop_decays_with_the_stop_time_constant_then_walking_resumes():
     Updates at k dt; walking from update n = delay / dt; the stop covers updates 801..1200.
     """
     stop = HumanEvent("stop", start=4.0025, duration=2.0)
-    p = HumanParams(mass=IMMOVABLE, oscillation_amplitude=0.0, events=[stop])
+    p = HumanParams(mass=IMMOVABLE, oscillation_amplitude=0.0, events=[stop], period=DT)
     n = round(p.reaction_delay / DT)
     a_walk, a_stop = 1.0 - DT / p.walk_time_constant, 1.0 - DT / p.stop_time_constant
     v_pref = p.preferred_speed
@@ -358,7 +358,7 @@ def test_hold_back_and_pull_back_in_the_system():
     """Hold back at 0.5 (walk time constant), then pull back at 0.4 v_pref (stop constant)."""
     hold = HumanEvent("hold_back", start=0.0, duration=3.0025, factor=0.5)
     pull = HumanEvent("pull_back", start=3.0025, duration=1.0, factor=0.4)
-    p = HumanParams(mass=IMMOVABLE, oscillation_amplitude=0.0, events=[hold, pull])
+    p = HumanParams(mass=IMMOVABLE, oscillation_amplitude=0.0, events=[hold, pull], period=DT)
     n = round(p.reaction_delay / DT)
     a_walk, a_stop = 1.0 - DT / p.walk_time_constant, 1.0 - DT / p.stop_time_constant
     _, _, state_at = _human_with_grip(p, _constant_grip(10.0, 0.0, 0.0))
@@ -541,8 +541,10 @@ def test_closed_loop_grip_force_is_the_ideal_bases_applied_wrench(user_stop_run)
     for i in range(0, len(logs["t"]), 97):
         expected = wrench_at_base(logs["f_grip"][i], logs["p_B"][i, 2], r)
         np.testing.assert_allclose(logs["w_true"][i], expected, rtol=1e-9, atol=1e-9)
-    # No violent oscillation of the coupled user-admittance loop.
-    assert np.max(np.linalg.norm(logs["f_grip"][:, :2], axis=1)) < 100.0  # [N]
+    # No violent oscillation of the coupled user-admittance loop: the peak is the braking
+    # force of the stop (98.7 N with the user at 200 Hz, 100.5 N at 100 Hz, at t = 5.43 s);
+    # an unstable coupling would multiply it.
+    assert np.max(np.linalg.norm(logs["f_grip"][:, :2], axis=1)) < 110.0  # [N]
 
 
 @pytest.mark.slow

@@ -12,10 +12,12 @@ from guide_diagram.world.terrain import (
     TerrainParams,
     add_terrain,
     height_at,
+    height_at_point,
     normal_at,
     profile,
     slope_ahead,
     slope_at,
+    slope_at_point,
 )
 
 A = math.radians(8.5)
@@ -225,3 +227,22 @@ def test_slope_sections():
         np.testing.assert_allclose(slope_at(P, x, 0.0 * x, 0.0), angle)
         assert slope_at(P, lo - 0.01, 0.0, 0.0) != pytest.approx(angle)
     assert slope_sections(TerrainParams(layout="flat")) == {}
+
+
+def test_scalar_queries_match_the_vectorised_ones():
+    """height_at_point / slope_at_point (the user's 200 Hz path) agree with height_at and
+    slope_at everywhere: on the ramps, the plateau, the edges between pieces, off the strip."""
+    params = TerrainParams(layout="playground")
+    prof = profile(params)
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([rng.uniform(-5.0, 70.0, 400), prof.x, prof.x + 1e-9])
+    ys = np.concatenate([rng.uniform(-4.0, 4.0, 400), np.zeros(2 * prof.x.size)])
+    headings = rng.uniform(-np.pi, np.pi, xs.size)
+    for x, y, h in zip(xs, ys, headings, strict=True):
+        assert height_at_point(params, x, y) == pytest.approx(
+            height_at(params, x, y), abs=1e-12)
+        assert slope_at_point(params, x, y, h) == pytest.approx(
+            slope_at(params, x, y, h), abs=1e-12)
+    flat = TerrainParams(layout="flat")
+    assert height_at_point(flat, 3.0, 0.0) == 0.0
+    assert slope_at_point(flat, 3.0, 0.0, 0.2) == 0.0

@@ -5,9 +5,10 @@ The maths is the pure function :func:`~guide_diagram.robot.locomotion.trot_step.
 inverted-pendulum footholds and swing-leg tracking); the gains are
 :class:`~guide_diagram.robot.locomotion.trot_params.TrotParams`. Both are re-exported here.
 
-**Inputs a real robot has.** Joint positions and velocities, the base pose and twist from a
-state estimator (here read from the plant state: an *ideal* estimator), the gait schedule
-and the velocity command. Contact and terrain are never read: the ground is estimated from
+**Inputs a real robot has.** Joint positions and velocities as the drives measure them
+(in the closed loop, :class:`~guide_diagram.robot.proprioception.Proprioception`: encoder
+and velocity noise), the base pose and twist from a state estimator (passed through exact:
+an *ideal* estimator), the gait schedule and the velocity command. Contact and terrain are never read: the ground is estimated from
 the robot's own footholds (:mod:`.ground`). The handle force is not measured; it is a
 disturbance the velocity loop rejects.
 
