@@ -30,13 +30,13 @@ contact point is the foot-sphere radius from ``{leg}_FOOT`` against the normal o
 least-squares plane through the footholds (the foot origins of each foot's last stance, as
 the trot controller): on the 8.5° ramp the vertical instead biased f_x by -4 N.
 
-*Rate: 400 Hz* (``ObserverParams.period`` = 2.5 ms), the rate of ANYmal's state estimation,
-whose output (q, v) is what the observer reads. The plant steps at 1 ms, so ticks are 2 and 3
-plant steps apart: each tick integrates h + w_hat, and differences the velocities, over the
-plant time actually elapsed
-(:func:`~guide_diagram.estimation.observer_math.plant_steps_cycle`), which
-keeps the estimate exact (with the nominal 2.5 ms, internal joint torques read 1-2 N).
-Measured accuracy and cost are in docs/design.md.
+*Rate: 200 Hz* (``ObserverParams.period`` = 5 ms), one tick per plant step, with h's
+model terms taken where the step started (:meth:`MomentumObserver._update`): the discrete
+counterpart of eq. 6 for the plant's semi-implicit step, exact up to the drives' errors.
+With a period longer than the plant step each tick integrates over the plant time actually
+elapsed (:func:`~guide_diagram.estimation.observer_math.plant_steps_cycle`) but holds the
+torques of the last step only, an approximation. Measured accuracy and cost are in
+docs/design.md.
 
 ``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first; Drake's SpatialForce is
 [torque; force]) in F_W, N and N·m about the CoM. ``wrench`` is :math:`(f_x, f_y, \\tau_z)`
@@ -100,7 +100,7 @@ class MomentumObserver(LeafSystem):
     order), ``stance`` (4 flags LF RF LH RH, > 0.5 = stance); ``wrench_com`` ([f_W; tau_G_W]
     about the CoM, N and N·m), ``wrench`` ((f_x, f_y, tau_z) in the heading frame, at O_B).
 
-    Discrete at ``period`` (400 Hz default, first tick at t = 0); state groups ``wrench_com``
+    Discrete at ``period`` (200 Hz default, first tick at t = 0); state groups ``wrench_com``
     (6) and ``wrench`` (3), the outputs, and the memory [initialized (1), rho (6), w_hat (6),
     previous state x (nq + nv), footholds (3 per leg)]. The first tick sets rho_0 = mu of
     the state it reads (not an initialization event: with sampled output ports, Drake's default, an

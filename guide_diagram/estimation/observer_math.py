@@ -51,14 +51,17 @@ class ObserverParams:
     """Momentum observer gain K_o = gain I6 [1/s] (Sec. V: 5), its rate, and its low-pass
     y_k = a y_k-1 + (1-a) x_k (Sec. V: a = 0.99 at 100 Hz).
 
-    ``period`` 2.5 ms (400 Hz) is the rate of ANYmal's state estimation, whose output (q, v)
-    the observer reads; the paper's 1 kHz is ``period: 0.001``.
+    ``period`` 5 ms (200 Hz): one tick per plant step (:data:`~guide_diagram.robot.model.
+    PLANT_TIME_STEP`), where the step-consistent update of :class:`~guide_diagram.estimation.
+    momentum_observer.MomentumObserver` is exact. ANYmal's state estimation runs at 400 Hz
+    (``period: 0.0025`` with ``plant: {time_step: 0.0025}``); the numbers of both are in
+    docs/design.md.
     """
 
     gain: float = 5.0
     filter_alpha: float = 0.99
     filter_period: float = 0.01
-    period: float = 0.0025
+    period: float = 0.005
 
     def __post_init__(self) -> None:
         self.validate()

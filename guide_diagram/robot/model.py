@@ -13,7 +13,7 @@ the numbers come from).  Names every other module relies on:
 - ``front_camera`` frame on the base at (0.484, 0.018, -0.042) m, Drake camera convention
   (+z optical axis forward and 30 deg down, +x right, +y down).
 
-The plant is discrete (2.5 ms by default, :data:`PLANT_TIME_STEP`) with SAP and point
+The plant is discrete (5 ms by default, :data:`PLANT_TIME_STEP`) with SAP and point
 contact set explicitly (TAMSI ignores PD gains and is deprecated).
 """
 
@@ -65,10 +65,11 @@ KNEE_OUTBOARD = 0.100
 #: Effort limit of every joint (N m).
 EFFORT_LIMIT = 80.0
 
-#: The plant's default step (s): 2.5 ms, one step per tick of the 400 Hz locomotion
-#: controller and momentum observer (ANYmal's rate), so every sample they read is a plant
-#: state and every torque they hold acts for exactly one step.
-PLANT_TIME_STEP = 2.5e-3
+#: The plant's default step (s): 5 ms, one step per tick of the 200 Hz locomotion
+#: controller and momentum observer, so every sample they read is a plant state and every
+#: torque they hold acts for exactly one step (SAP is stable at any step; the walking and
+#: observer targets measured at 1, 2.5 and 5 ms are in docs/design.md).
+PLANT_TIME_STEP = 5e-3
 
 #: Nominal standing height of the base frame above flat ground (m).
 NOMINAL_BASE_HEIGHT = 0.55
@@ -156,9 +157,9 @@ class PlantParams:
     """The MultibodyPlant's discretisation and contact (``MultibodyPlantConfig`` fields).
 
     Attributes:
-        time_step: plant period [s]; :data:`PLANT_TIME_STEP` (2.5 ms, one step per 400 Hz
+        time_step: plant period [s]; :data:`PLANT_TIME_STEP` (5 ms, one step per 200 Hz
             controller tick) with SAP is the project's default (every walking and observer
-            target is measured there; docs/design.md gives the numbers at 1 ms too).
+            target is measured there; docs/design.md gives the numbers at 1 and 2.5 ms too).
         contact_model: ``point`` (the default: foot spheres on the terrain boxes).
         discrete_contact_approximation: ``sap`` (the default; TAMSI ignores the
             ``PdControllerGains`` of the standing benchmarks and is deprecated).
@@ -168,12 +169,18 @@ class PlantParams:
             (:data:`PAYLOAD_POSE_B`), adding mass and base inertia. The momentum observer
             and the admittance keep the nominal model; the locomotion controller is given
             the simulated plant (it sees the payload). 0 (default): no mismatch.
+        sap_near_rigid_threshold: SAP's beta (Castro et al. 2022, Sec. V.B), where it
+            starts to soften contacts stiffer than the step resolves. Drake's default 1.0
+            at the 5 ms step let the feet sink 1 cm into the ground and moved the contact
+            point off the foot sphere's bottom: a standing robot under a 50 N pull then
+            read 1.09 N too much; 0.1 (the default here) reads it within 0.03 N.
     """
 
     time_step: float = PLANT_TIME_STEP
     contact_model: str = "point"
     discrete_contact_approximation: str = "sap"
     model_mismatch: float = 0.0
+    sap_near_rigid_threshold: float = 0.1
 
     def __post_init__(self) -> None:
         self.validate()
@@ -187,6 +194,7 @@ class PlantParams:
                 f"{prefix}.discrete_contact_approximation must be one of "
                 f"{CONTACT_APPROXIMATIONS} (got {self.discrete_contact_approximation!r})")
         in_range(self.model_mismatch, 0.0, 0.5, f"{prefix}.model_mismatch")
+        in_range(self.sap_near_rigid_threshold, 0.0, 10.0, f"{prefix}.sap_near_rigid_threshold")
 
 
 def add_plant(
@@ -199,8 +207,8 @@ def add_plant(
     """Adds the discrete SAP plant with the guide dog and the terrain to ``builder``.
 
     Args:
-        time_step: plant period (s); :data:`PLANT_TIME_STEP` is the project's default (ignored when
-            ``params`` is given).
+        time_step: plant period (s); :data:`PLANT_TIME_STEP` is the project's default
+            (ignored when ``params`` is given).
         params: the plant's time step and contact settings (default :class:`PlantParams`
             with ``time_step``).
         terrain: a ``guide_diagram.world.terrain.TerrainParams`` passed to
@@ -215,6 +223,7 @@ def add_plant(
         time_step=params.time_step,
         discrete_contact_approximation=params.discrete_contact_approximation,
         contact_model=params.contact_model,
+        sap_near_rigid_threshold=params.sap_near_rigid_threshold,
     )
     plant, scene_graph = AddMultibodyPlant(config, builder)
     model = add_guide_dog(plant)

@@ -83,7 +83,7 @@ def test_sagittal_ik_round_trip():
 def test_add_plant_uses_sap_point_contact():
     builder = DiagramBuilder()
     plant, _, _ = robot.add_plant(builder)
-    assert plant.time_step() == pytest.approx(robot.PLANT_TIME_STEP) == pytest.approx(2.5e-3)
+    assert plant.time_step() == pytest.approx(robot.PLANT_TIME_STEP) == pytest.approx(5e-3)
     assert plant.get_discrete_contact_approximation().name == "kSap"
     assert plant.get_contact_model().name == "kPoint"
     with pytest.raises(ValueError, match="time_step"):

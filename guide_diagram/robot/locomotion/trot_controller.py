@@ -1,4 +1,4 @@
-r"""Trot controller: the discrete system :class:`TrotController` (400 Hz by default).
+r"""Trot controller: the discrete system :class:`TrotController` (200 Hz by default).
 
 The maths is the pure function :func:`~guide_diagram.robot.locomotion.trot_step.trot_step`
 (stance-leg body-wrench control with a rate-limited, fed-forward velocity reference;
@@ -8,12 +8,15 @@ inverted-pendulum footholds and swing-leg tracking); the gains are
 **Inputs a real robot has.** Joint positions and velocities as the drives measure them
 (in the closed loop, :class:`~guide_diagram.robot.proprioception.Proprioception`: encoder
 and velocity noise), the base pose and twist from a state estimator (passed through exact:
-an *ideal* estimator), the gait schedule and the velocity command. Contact and terrain are never read: the ground is estimated from
-the robot's own footholds (:mod:`.ground`). The handle force is not measured; it is a
-disturbance the velocity loop rejects.
+an *ideal* estimator), the gait schedule and the velocity command. Contact and terrain
+are never read: the ground is estimated from the robot's own footholds (:mod:`.ground`).
+The handle force is not measured; it is a disturbance the velocity loop rejects.
 
-**Rate.** 400 Hz (``period = 0.0025``, the rate of ANYmal's locomotion controller), the
-torques held between ticks (the plant steps at 1 kHz).
+**Rate.** 200 Hz (``period = 0.005``), one tick per plant step (5 ms), the torques held
+over the step. ANYmal's locomotion controller runs at 400 Hz; at 200 Hz every tracking
+target still holds (``benchmarks/velocity_tracking.py``; the numbers at 400 Hz are in
+docs/design.md) and the closed loop runs twice as fast. ``trot: {period: 0.0025}`` with
+``plant: {time_step: 0.0025}`` and ``observer: {period: 0.0025}`` gives ANYmal's rate.
 
 **Near-zero command.** The gait never stops: with u = 0 the robot trots in place (the
 footholds are under the hips). This keeps one behaviour for every command, so the

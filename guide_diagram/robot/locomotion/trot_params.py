@@ -60,7 +60,7 @@ class TrotParams:
     """
 
     gait: GaitParams = field(default_factory=GaitParams)
-    period: float = 0.0025
+    period: float = 0.005
     base_height: float = NOMINAL_BASE_HEIGHT
     kp_height: float = 300.0
     kd_height: float = 35.0
