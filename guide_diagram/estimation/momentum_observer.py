@@ -112,8 +112,8 @@ class MomentumObserver(LeafSystem):
         params: :class:`ObserverParams`; K_o = ``params.gain`` · I6 [1/s].
         period: update period [s]; None takes ``params.period``.
         base_body: name of the floating base body (F_B).
-        legs: leg prefixes in the order of the ``stance`` flags; joints ``{leg}_{joint}`` for
-            ``joint_names``, foot frames ``{leg}_FOOT``. Empty: a free body, h = m g only.
+        legs: leg prefixes in the order of the ``stance`` flags; joints ``{leg}_{joint_names}``
+            (or ``leg_joints``), feet ``{leg}_FOOT`` (or ``foot_frames``). Empty: h = m g only.
         foot_contact_offset: distance of the contact point from the foot frame origin,
             against the ground normal [m]; default the guide dog's foot-sphere radius.
         leg_dynamics: ``"gravity"`` (quasi-static legs) or ``"full"`` (also M_i v̇ + C_i v).
@@ -141,6 +141,7 @@ class MomentumObserver(LeafSystem):
         contact_force_min: float = 10.0,
         joint_limit_margin: float = 0.02,
         model_instances: Sequence[ModelInstanceIndex] | None = None,
+        foot_frames: Sequence[str] | None = None, leg_joints: Sequence | None = None,
     ) -> None:
         super().__init__()
         params = ObserverParams() if params is None else params
@@ -179,7 +180,7 @@ class MomentumObserver(LeafSystem):
         )
         self._world = plant.world_frame()
         self._offset = float(foot_contact_offset)
-        self._init_leg_maps(legs, joint_names, joint_limit_margin)
+        self._init_leg_maps(legs, joint_names, joint_limit_margin, foot_frames, leg_joints)
         self._check_floating_base()
         self._zero_v = np.zeros(self._nv)
         # Steps of the plant between ticks vary when its step does not divide the period.
@@ -197,28 +198,29 @@ class MomentumObserver(LeafSystem):
         self.DeclareStateOutputPort("wrench_com", self._w_index)
         self.DeclareStateOutputPort("wrench", self._wrench_index)
 
-    def _init_leg_maps(self, legs, joint_names, margin) -> None:
+    def _init_leg_maps(self, legs, joint_names, margin, feet=None, joints=None) -> None:
         """Foot frames, and each leg's (velocity, actuator) index pairs, position indices
         with their limits less ``margin``, and Jacobian column selection."""
         plant = self._plant
         B = plant.MakeActuationMatrix()  # nv × nu permutation
         self._legs = tuple(legs)
         self._all = list(range(len(self._legs)))
+        joints = joints or [[f"{leg}_{jn}" for jn in joint_names] for leg in self._legs]
         self._feet, self._vu_rows, self._limits, self._v_slice = [], [], [], []
-        for leg in self._legs:
-            self._feet.append(plant.GetFrameByName(f"{leg}_FOOT"))
+        for i, (leg, names) in enumerate(zip(self._legs, joints, strict=True)):
+            self._feet.append(plant.GetFrameByName(feet[i] if feet else f"{leg}_FOOT"))
             v, u, q, lo, hi = [], [], [], [], []
-            for jn in joint_names:
-                joint = plant.GetJointByName(f"{leg}_{jn}")
+            for name in names:
+                joint = plant.GetJointByName(name)
                 if joint.num_velocities() != 1:
-                    raise ValueError(f"joint {leg}_{jn} must have one velocity")
+                    raise ValueError(f"joint {name} must have one velocity")
                 v.append(joint.velocity_start())
                 q.append(joint.position_start())
                 lo.append(float(joint.position_lower_limits()[0]) + margin)
                 hi.append(float(joint.position_upper_limits()[0]) - margin)
                 cols = np.flatnonzero(B[v[-1]])
                 if cols.size != 1:
-                    raise ValueError(f"joint {leg}_{jn} must have exactly one actuator")
+                    raise ValueError(f"joint {name} must have exactly one actuator")
                 u.append(int(cols[0]))
             self._vu_rows.append(list(zip(v, u, strict=True)))
             self._limits.append((q, lo, hi))
@@ -413,8 +415,6 @@ class MomentumObserver(LeafSystem):
         return _SUCCEEDED
 
 
-__all__ = [  # and, re-exported from guide_diagram.observer_math, the pure functions below
-    "LEGS", "LEG_JOINTS", "MomentumObserver", "foot_force_from_torques",
-    "ground_normal_from_footholds", "observer_linear_model", "planar_wrench_in_heading_frame",
-    "wrench_about_point", "yaw_of_rotation",
-]
+__all__ = ["LEGS", "LEG_JOINTS", "MomentumObserver", "foot_force_from_torques",  # re-exported
+           "ground_normal_from_footholds", "observer_linear_model",  # from observer_math
+           "planar_wrench_in_heading_frame", "wrench_about_point", "yaw_of_rotation"]

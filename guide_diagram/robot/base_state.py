@@ -79,12 +79,14 @@ class PlantGrip(LeafSystem):
     compared with (logs only).
     """
 
-    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex,
+                 base_body: str = BASE_BODY, grip_frame: str = HANDLE_GRIP_FRAME) -> None:
+        """``base_body``, ``grip_frame``: the names (a robot description's)."""
         super().__init__()
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()
-        self._base = plant.GetBodyByName(BASE_BODY, model)
-        self._grip = plant.GetFrameByName(HANDLE_GRIP_FRAME, model)
+        self._base = plant.GetBodyByName(base_body, model)
+        self._grip = plant.GetFrameByName(grip_frame, model)
         self._world = plant.world_frame()
         nx = plant.num_multibody_states()
         self._state_port = self.DeclareVectorInputPort("state", nx)

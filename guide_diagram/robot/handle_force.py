@@ -33,10 +33,12 @@ class HandleForce(LeafSystem):
     ``spatial_forces`` to the plant's ``applied_spatial_force`` input.
     """
 
-    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex,
+                 handle_body: str = HANDLE_BODY, grip_frame: str = HANDLE_GRIP_FRAME) -> None:
+        """``handle_body``, ``grip_frame``: the names (a robot description's ``handle``)."""
         super().__init__()
-        handle = plant.GetBodyByName(HANDLE_BODY, model)
-        grip = plant.GetFrameByName(HANDLE_GRIP_FRAME, model)
+        handle = plant.GetBodyByName(handle_body, model)
+        grip = plant.GetFrameByName(grip_frame, model)
         # The grip frame is fixed on the handle body: its pose in the body frame is constant.
         X_HG = grip.GetFixedPoseInBodyFrame()
         self._body_index = handle.index()

@@ -22,7 +22,9 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
+from guide_diagram.robot import loader
 from guide_diagram.robot import model as robot
+from guide_diagram.robot.description import RobotDescription, get_description
 from guide_diagram.world import terrain
 from guide_diagram.world.terrain import TerrainParams
 
@@ -55,12 +57,15 @@ class TerrainFollowingPositions(LeafSystem):
     """
 
     def __init__(
-        self, plant: MultibodyPlant, model: ModelInstanceIndex, params: TerrainParams
+        self, plant: MultibodyPlant, model: ModelInstanceIndex, params: TerrainParams,
+        description: RobotDescription | None = None,
     ) -> None:
         super().__init__()
+        description = description or get_description()
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()
-        self._base = plant.GetBodyByName(robot.BASE_BODY, model)
+        self._base = plant.GetBodyByName(description.base_body, model)
+        self._height = description.nominal_base_height
         self._params = params
         self._pose_port = self.DeclareVectorInputPort("robot_pose", 3)
         self.DeclareVectorOutputPort(
@@ -69,7 +74,7 @@ class TerrainFollowingPositions(LeafSystem):
         )
 
     def _calc_positions(self, context: Context, output: BasicVector) -> None:
-        X_WB = terrain_following_pose(self._params, self._pose_port.Eval(context))
+        X_WB = terrain_following_pose(self._params, self._pose_port.Eval(context), self._height)
         self._plant.SetFreeBodyPose(self._plant_context, self._base, X_WB)
         output.SetFromVector(self._plant.GetPositions(self._plant_context))
 
@@ -84,22 +89,25 @@ class KinematicScene:
     positions: TerrainFollowingPositions
 
 
-def add_kinematic_scene(builder: DiagramBuilder, params: TerrainParams) -> KinematicScene:
+def add_kinematic_scene(builder: DiagramBuilder, params: TerrainParams,
+                        description: RobotDescription | None = None) -> KinematicScene:
     """SceneGraph with the terrain and the robot posed by :class:`TerrainFollowingPositions`.
 
     Connect the planar base pose to ``positions.robot_pose``. The robot's own geometry is
     kept out of the perception role (the depth camera sees the terrain only).
+    ``description``: the robot (default the project's guide dog).
     """
+    description = description or get_description()
     scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
     plant = MultibodyPlant(0.0)
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    model = robot.add_guide_dog(plant)
-    robot.set_default_standing_pose(plant, model)
+    model = loader.add_robot(plant, description)
+    loader.set_standing_pose(plant, model, description)
     terrain.add_terrain(plant, params)
     plant.Finalize()
     robot.hide_robot_from_perception(plant, scene_graph, model)
     positions = builder.AddNamedSystem(
-        "terrain_following", TerrainFollowingPositions(plant, model, params)
+        "terrain_following", TerrainFollowingPositions(plant, model, params, description)
     )
     to_pose = builder.AddNamedSystem(
         "positions_to_geometry_pose", MultibodyPositionToGeometryPose(plant)

@@ -26,9 +26,12 @@ from pydrake.systems.framework import (
     OutputPort,
 )
 
+from guide_diagram.robot import loader
 from guide_diagram.robot import model as robot
+from guide_diagram.robot.description import RobotDescription, get_description
 from guide_diagram.robot.locomotion.locomotion_controller import LocomotionController
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
+from guide_diagram.robot.robot_plant import add_robot_plant, robot_trot_params
 from guide_diagram.world import terrain as terrain_module
 
 #: A fall: the torso below this height above the ground (m) ...
@@ -50,6 +53,7 @@ class WalkingRobot:
     joint_torques: OutputPort
     stance: OutputPort
     applied_spatial_force: InputPort
+    description: RobotDescription | None = None
 
 
 def _ground_height(terrain: Any, x: float, y: float) -> float:
@@ -71,6 +75,7 @@ def add_walking_robot(
     time_step: float = 1e-3,
     start_pose: Sequence[float] = (0.0, 0.0, 0.0),
     plant_params: robot.PlantParams | None = None,
+    description: RobotDescription | None = None,
 ) -> WalkingRobot:
     """Adds plant + terrain + locomotion controller to ``builder`` and wires the loop.
 
@@ -82,18 +87,23 @@ def add_walking_robot(
             above the terrain there.
         plant_params: the plant's settings (``Scenario.plant``; ``time_step`` is then
             ignored), e.g. its ``model_mismatch``.
+        description: the robot (default the project's guide dog); ``params`` are completed
+            with its values (:func:`~guide_diagram.robot.robot_plant.robot_trot_params`).
 
     Returns:
         the :class:`WalkingRobot`; its ``velocity_command`` and ``applied_spatial_force``
         inputs are left unconnected.
     """
-    plant, scene_graph, model = robot.add_plant(builder, time_step=time_step, terrain=terrain,
-                                                params=plant_params)
+    description = description or get_description()
+    if plant_params is None:
+        plant_params = robot.PlantParams(time_step=time_step)
+    plant, scene_graph, model = add_robot_plant(builder, description, terrain, plant_params)
     x, y, yaw = (float(v) for v in start_pose)
-    robot.set_default_standing_pose(
-        plant, model, x=x, y=y, yaw=yaw, ground_z=_ground_height(terrain, x, y)
+    loader.set_standing_pose(
+        plant, model, description, x=x, y=y, yaw=yaw, ground_z=_ground_height(terrain, x, y)
     )
-    controller = builder.AddSystem(LocomotionController(plant, model, params))
+    params = robot_trot_params(params, description)
+    controller = builder.AddSystem(LocomotionController(plant, model, params, description))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(
         controller.GetOutputPort("joint_torques"), plant.get_actuation_input_port(model)
@@ -108,11 +118,13 @@ def add_walking_robot(
         joint_torques=controller.GetOutputPort("joint_torques"),
         stance=controller.GetOutputPort("stance"),
         applied_spatial_force=plant.get_applied_spatial_force_input_port(),
+        description=description,
     )
 
 
-def has_fallen(x: np.ndarray, ground_z: float) -> bool:
-    """True when the base is below FALL_HEIGHT above ``ground_z`` or tilted past FALL_TILT.
+def has_fallen(x: np.ndarray, ground_z: float, fall_height: float = FALL_HEIGHT) -> bool:
+    """True when the base is below ``fall_height`` (default FALL_HEIGHT, a robot
+    description's ``fall_height``) above ``ground_z`` or tilted past FALL_TILT.
 
     ``x`` is the plant state with the floating base first (quaternion w, x, y, z, then
     position).
@@ -120,4 +132,4 @@ def has_fallen(x: np.ndarray, ground_z: float) -> bool:
     w, qx, qy, qz = x[0], x[1], x[2], x[3]
     # R_zz of the base orientation: cosine of the tilt of z_B from z_W.
     R_zz = 1.0 - 2.0 * (qx * qx + qy * qy) / (w * w + qx * qx + qy * qy + qz * qz)
-    return bool(x[6] - ground_z < FALL_HEIGHT or R_zz < math.cos(FALL_TILT))
+    return bool(x[6] - ground_z < fall_height or R_zz < math.cos(FALL_TILT))

@@ -20,25 +20,23 @@ from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
 from guide_diagram.planar import rotate_xy
 from guide_diagram.robot.base_state import BodyForceToWorld, PlanarBaseState, PlantGrip
-from guide_diagram.robot.grip import PlanarGrip, grip_offset_B
+from guide_diagram.robot.description import get_description
+from guide_diagram.robot.grip import PlanarGrip
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.ideal_base import IdealBase
 from guide_diagram.robot.ideal_scene import add_kinematic_scene
-from guide_diagram.robot.model import (
-    CAMERA_FRAME,
-    hide_robot_from_perception,
-    nominal_model_plant,
-)
+from guide_diagram.robot.model import hide_robot_from_perception
 from guide_diagram.robot.proprioception import Proprioception
+from guide_diagram.robot.robot_plant import grip_offset, nominal_robot_plant
 from guide_diagram.robot.walking import add_walking_robot
 from guide_diagram.sim.scenario import Scenario
 from guide_diagram.world.human import HumanModel
 from guide_diagram.world.scripted_wrench import ScriptedWrench
 
 
-def _initial_grip_position(start_pose: list[float]) -> np.ndarray:
+def _initial_grip_position(start_pose: list[float], robot: str) -> np.ndarray:
     x, y, yaw = start_pose
-    r = grip_offset_B()
+    r = grip_offset(robot)
     dx, dy = rotate_xy(r[0], r[1], yaw)
     return np.array([x + dx, y + dy])
 
@@ -70,7 +68,7 @@ def _add_user_and_scripted_force(
     logs: dict[str, OutputPort] = {}
     user_force = scripted = None
     if scenario.human.enabled:
-        hand0 = _initial_grip_position(scenario.start_pose)
+        hand0 = _initial_grip_position(scenario.start_pose, scenario.robot)
         human = builder.AddNamedSystem("human",
                                        HumanModel(scenario.human, hand0, scenario.terrain))
         builder.Connect(grip_state, human.GetInputPort("grip_state"))
@@ -106,7 +104,8 @@ def add_ideal_body(
     )
     builder.Connect(command, base.GetInputPort("velocity_command"))
     robot_pose = base.GetOutputPort("robot_pose")
-    grip = builder.AddNamedSystem("grip", PlanarGrip())
+    description = get_description(scenario.robot)
+    grip = builder.AddNamedSystem("grip", PlanarGrip(grip_offset(scenario.robot)))
     builder.Connect(robot_pose, grip.GetInputPort("robot_pose"))
     builder.Connect(base.GetOutputPort("base_velocity"), grip.GetInputPort("base_velocity"))
     user_force, scripted, logs = _add_user_and_scripted_force(
@@ -123,11 +122,11 @@ def add_ideal_body(
     builder.Connect(applied, low_pass.GetInputPort("raw"))
     camera = scene = None
     if scenario.slope_source == "camera" or visualize:
-        scene = add_kinematic_scene(builder, scenario.terrain)
+        scene = add_kinematic_scene(builder, scenario.terrain, description)
         builder.Connect(robot_pose, scene.positions.GetInputPort("robot_pose"))
     if scenario.slope_source == "camera":
         camera = (scene.plant, scene.scene_graph,
-                  scene.plant.GetFrameByName(CAMERA_FRAME, scene.model))
+                  scene.plant.GetFrameByName(description.camera.frame, scene.model))
     return Body(robot_pose, base.GetOutputPort("base_velocity"),
                  low_pass.GetOutputPort("filtered"), applied,
                  camera=camera, logs=logs,
@@ -155,14 +154,18 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
     if any(abs(w.wrench_B[2]) > 0 for w in scenario.scripted_wrench):
         raise ValueError("scripted_wrench[*].wrench_B[2] (tau_z) must be 0 with locomotion: "
                          "trot (the force is applied at the handle grip)")
+    description = get_description(scenario.robot)
     walking = add_walking_robot(builder, scenario.terrain, params=scenario.trot,
-                                start_pose=scenario.start_pose, plant_params=scenario.plant)
+                                start_pose=scenario.start_pose, plant_params=scenario.plant,
+                                description=description)
     plant, model = walking.plant, walking.model
+    handle_names = (description.handle.body, description.handle.grip_frame)
     builder.Connect(command, walking.velocity_command)
     base_state = builder.AddNamedSystem("base_state", PlanarBaseState(plant))
     builder.Connect(walking.state, base_state.GetInputPort("state"))
     robot_pose = base_state.GetOutputPort("robot_pose")
-    grip = builder.AddNamedSystem("grip", PlantGrip(plant, model))
+    grip = builder.AddNamedSystem("grip", PlantGrip(plant, model, description.base_body,
+                                                    description.handle.grip_frame))
     builder.Connect(walking.state, grip.GetInputPort("state"))
     user_force, scripted, logs = _add_user_and_scripted_force(
         builder, scenario, grip.GetOutputPort("grip_state")
@@ -175,14 +178,17 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
         forces.append(scripted_W.GetOutputPort("force"))
     total = _sum_of(builder, "grip_force", forces)
     builder.Connect(total, grip.GetInputPort("grip_force"))
-    handle = builder.AddNamedSystem("handle_force", HandleForce(plant, model))
+    handle = builder.AddNamedSystem("handle_force", HandleForce(plant, model, *handle_names))
     builder.Connect(total, handle.GetInputPort("force"))
     builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
 
     observer = builder.AddNamedSystem(
         "momentum_observer", MomentumObserver(
-            nominal_model_plant(plant.time_step()) if scenario.plant.model_mismatch > 0
-            else plant, scenario.observer))
+            nominal_robot_plant(description, plant.time_step())
+            if scenario.plant.model_mismatch > 0 else plant, scenario.observer,
+            base_body=description.base_body, foot_contact_offset=description.foot_radius,
+            foot_frames=description.foot_frames,
+            leg_joints=[leg.joints for leg in description.legs]))
     measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
     builder.Connect(measured_state, observer.GetInputPort("state"))
     builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))
@@ -195,7 +201,8 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
     camera = None
     if scenario.slope_source == "camera":
         hide_robot_from_perception(plant, walking.scene_graph, model)
-        camera = (plant, walking.scene_graph, plant.GetFrameByName(CAMERA_FRAME, model))
+        camera = (plant, walking.scene_graph,
+                  plant.GetFrameByName(description.camera.frame, model))
     logs["w_raw"] = observer.GetOutputPort("wrench")
     logs["stance"] = walking.stance
     return Body(robot_pose, base_state.GetOutputPort("base_velocity"),

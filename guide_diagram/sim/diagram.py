@@ -35,9 +35,8 @@ from guide_diagram.evaluation.metrics import COMPLETION_TOLERANCE
 from guide_diagram.log_format import LOG_PERIOD
 from guide_diagram.robot.camera import CameraParams, DepthCameraPorts, add_depth_camera_on_frame
 from guide_diagram.robot.depth_senses import DepthSensesParams
-from guide_diagram.robot.model import (
-    mass_and_inertia_zz,
-)
+from guide_diagram.robot.description import get_description
+from guide_diagram.robot.robot_plant import mass_and_inertia_zz
 from guide_diagram.sim.bodies import add_ideal_body, add_trot_body
 from guide_diagram.sim.run_monitor import ProgressReporter, add_run_monitor
 from guide_diagram.sim.scenario import Scenario
@@ -59,10 +58,10 @@ class GuideDiagram:
 
 
 def resolve_admittance(scenario: Scenario) -> AdmittanceParams:
-    """The scenario's admittance parameters with M read from the robot model where unset."""
+    """The scenario's admittance parameters with M read from the robot's model where unset."""
     params = scenario.admittance
     if params.mass is None or params.inertia_zz is None:
-        mass, inertia_zz = mass_and_inertia_zz()
+        mass, inertia_zz = mass_and_inertia_zz(scenario.robot)
         return params.resolved(mass, inertia_zz)
     return params.resolved()
 
@@ -229,7 +228,8 @@ def build_guide_diagram(
         reference.GetOutputPort("arc_length"),
         plant_state=body.walking.state if body.walking is not None else None,
         robot_pose=robot_pose, reference_pose=reference.GetOutputPort("reference_pose"),
-        base_velocity=body.base_velocity)
+        base_velocity=body.base_velocity,
+        fall_height=get_description(scenario.robot).fall_height)
     if progress is not None:  # a display of the simulated time (sim.console.Progress)
         builder.AddNamedSystem("progress", ProgressReporter(progress))
     exported = {

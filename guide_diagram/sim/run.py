@@ -17,6 +17,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from guide_diagram.evaluation.metrics import summarize
+from guide_diagram.robot.description import DEFAULT_ROBOT, get_description
 from guide_diagram.sim.console import Progress
 from guide_diagram.sim.diagram import GuideDiagram, build_guide_diagram
 from guide_diagram.sim.outputs import (
@@ -161,6 +162,7 @@ def _run_walk(
         duration=duration,
         start_pose=scenario.start_pose,
         handle_force_W=scenario.walk_handle_force_W or None,
+        **_walk_robot(scenario),
     )
     logs["fell"] = np.array(bool(logs["fell"]))
     summary = {"scenario": scenario.name, "locomotion": "trot",
@@ -170,6 +172,14 @@ def _run_walk(
         write_walk_outputs(logs, summary, FilePath(out_dir))
         finish_writing(out_dir)
     return logs, summary
+
+
+def _walk_robot(scenario: Scenario) -> dict:
+    """The robot of a walk run and its trot parameters (none for the default guide dog,
+    whose walks keep their defaults)."""
+    if scenario.robot == DEFAULT_ROBOT:
+        return {}
+    return {"description": get_description(scenario.robot), "params": scenario.trot}
 
 
 def simulate(

@@ -21,7 +21,7 @@ import math
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
 from guide_diagram.log_format import LOG_PERIOD
-from guide_diagram.robot.walking import has_fallen
+from guide_diagram.robot.walking import FALL_HEIGHT, has_fallen
 from guide_diagram.world import terrain as terrain_module
 
 #: Termination message -> the run's ``end_reason``.
@@ -51,12 +51,15 @@ class RunMonitor(LeafSystem):
         terrain: the true terrain (TerrainParams) for the fall check; None for flat ground.
         plant_state_size: size of the plant state (walking robot); None on the ideal base.
         max_speed, max_tracking_error: runaway bounds of the ideal base [m/s, m].
+        fall_height: a fall is the torso below this height [m] (the robot description's).
     """
 
     def __init__(self, end_s: float | None, linger: float, terrain=None,
                  plant_state_size: int | None = None, max_speed: float = math.inf,
-                 max_tracking_error: float = math.inf) -> None:
+                 max_tracking_error: float = math.inf,
+                 fall_height: float = FALL_HEIGHT) -> None:
         super().__init__()
+        self._fall_height = float(fall_height)
         self._end_s = None if end_s is None else float(end_s)
         self._linger, self._terrain = float(linger), terrain
         self._max_speed, self._max_error = float(max_speed), float(max_tracking_error)
@@ -78,7 +81,7 @@ class RunMonitor(LeafSystem):
             x = self._state.Eval(context)
             ground = (0.0 if self._terrain is None
                       else float(terrain_module.height_at(self._terrain, x[4], x[5])))
-            if has_fallen(x, ground):
+            if has_fallen(x, ground, self._fall_height):
                 return EventStatus.ReachedTermination(self, "the robot fell")
         else:
             v, p, r = (port.Eval(context) for port in (self._velocity, self._pose,
@@ -125,11 +128,12 @@ RUNAWAY_TRACKING_ERROR = 5.0
 
 def add_run_monitor(builder, end_s: float, path_speed: float, terrain, arc_length,
                     plant_state=None, robot_pose=None, reference_pose=None,
-                    base_velocity=None) -> RunMonitor:
+                    base_velocity=None, fall_height: float = FALL_HEIGHT) -> RunMonitor:
     """Adds and connects a :class:`RunMonitor`: the fall check when ``plant_state`` (the
     walking robot's) is given, the runaway check of the ideal base otherwise."""
     if plant_state is not None:
-        monitor = RunMonitor(end_s, LINGER_AFTER_COMPLETION, terrain, plant_state.size())
+        monitor = RunMonitor(end_s, LINGER_AFTER_COMPLETION, terrain, plant_state.size(),
+                             fall_height=fall_height)
     else:
         monitor = RunMonitor(end_s, LINGER_AFTER_COMPLETION,
                              max_speed=RUNAWAY_SPEED_FACTOR * path_speed,

@@ -26,6 +26,8 @@ from guide_diagram.control.yaw_policies import YAW_POLICIES, YawPolicyParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
+from guide_diagram.robot.description import DEFAULT_ROBOT, builtin_robots, get_description
+from guide_diagram.robot.loader import EXTRA_HINT, extra_available
 from guide_diagram.robot.locomotion.trot_params import TrotParams
 from guide_diagram.robot.model import PlantParams
 from guide_diagram.robot.senses import SensesParams
@@ -62,9 +64,13 @@ class Scenario:
     ``U``/``D`` (eq. 2-3 on phi) or ``C`` (the curvature of the path ahead, gains in
     ``yaw_policy``).
     ``senses``: the sensor models (:mod:`guide_diagram.robot.senses`), realistic by default.
+    ``robot``: the quadruped (:mod:`guide_diagram.robot.description`): ``guide_dog`` (the
+    project's own model, the default), ``anymal_c``, ``b1`` or ``go2`` (the last three
+    from ``example-robot-data``, the ``robots`` extra).
     """
 
     name: str = "custom"
+    robot: str = DEFAULT_ROBOT
     locomotion: str = "trot"
     duration: float = 30.0
     seed: int = 0
@@ -97,6 +103,10 @@ class Scenario:
         """Every block's parameters (with its field name as prefix), then the cross-checks."""
         require(isinstance(self.name, str) and self.name != "",
                 f"name must be a non-empty string (got {self.name!r})")
+        robots = builtin_robots()
+        require(self.robot in robots, f"robot must be one of {robots} (got {self.robot!r})")
+        require(get_description(self.robot).uses_own_model or extra_available(),
+                f"robot: {self.robot} needs the robots extra ({EXTRA_HINT})")
         require(self.locomotion in LOCOMOTION_MODES,
                 f"locomotion must be one of {LOCOMOTION_MODES} (got {self.locomotion!r})")
         require(self.slope_source in SLOPE_SOURCES,

@@ -18,6 +18,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from guide_diagram.evaluation.walk_metrics import planar_logs, walk_summary
 from guide_diagram.log_format import LOG_PERIOD
+from guide_diagram.robot.description import RobotDescription
 from guide_diagram.robot.handle_force import HandleForce
 from guide_diagram.robot.locomotion.trot_params import TrotParams
 from guide_diagram.robot.walking import _ground_height_array, add_walking_robot
@@ -33,6 +34,7 @@ def simulate_walk(
     params: TrotParams | None = None,
     time_step: float = 1e-3,
     command_steps: Sequence[tuple[float, Sequence[float]]] = (),
+    description: RobotDescription | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Walks with a constant velocity command and returns (logs, summary).
 
@@ -47,6 +49,7 @@ def simulate_walk(
         command_steps: (t_k, u_k) pairs, t_k increasing and > 0: the command is ``command``
             before t_1 and u_k from t_k on (a piecewise-constant command for step
             responses). The summary's means are over the whole settled run.
+        description: the robot (default the project's guide dog).
 
     Returns:
         logs at 100 Hz: ``t``, ``p_B``, ``v_B``, ``u`` (N x 3), ``z_B``, ``height`` (above
@@ -61,7 +64,9 @@ def simulate_walk(
     if command.shape != (3,):
         raise ValueError(f"command must be (v_x, v_y, w_z), got {command}")
     builder = DiagramBuilder()
-    walking = add_walking_robot(builder, terrain, params, time_step, start_pose)
+    walking = add_walking_robot(builder, terrain, params, time_step, start_pose,
+                                description=description)
+    description = walking.description
     if command_steps:
         times = [0.0] + [float(t) for t, _ in command_steps] + [max(duration, 0.0) + 1.0]
         values = [command] + [np.asarray(u, float) for _, u in command_steps]
@@ -78,12 +83,14 @@ def simulate_walk(
         force = builder.AddNamedSystem(
             "handle_force_source", ConstantVectorSource(np.asarray(handle_force_W, float))
         )
-        handle = builder.AddNamedSystem("handle_force", HandleForce(walking.plant, walking.model))
+        handle = builder.AddNamedSystem("handle_force", HandleForce(
+            walking.plant, walking.model, description.handle.body, description.handle.grip_frame))
         builder.Connect(force.get_output_port(), handle.GetInputPort("force"))
         builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
     state_log = LogVectorOutput(walking.state, builder, LOG_PERIOD)
     monitor = builder.AddNamedSystem(  # ends the walk when the robot falls
-        "run_monitor", RunMonitor(None, 0.0, terrain, walking.state.size()))
+        "run_monitor", RunMonitor(None, 0.0, terrain, walking.state.size(),
+                                  fall_height=description.fall_height))
     builder.Connect(walking.state, monitor.GetInputPort("plant_state"))
     diagram = builder.Build()
     simulator = Simulator(diagram)

@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
 
-from guide_diagram.robot.model import BASE_BODY, FOOT_FRAMES, FOOT_RADIUS, JOINT_NAMES
+from guide_diagram.robot.description import RobotDescription, get_description
 
 
 def rotation_from_quaternion(wxyz: np.ndarray) -> np.ndarray:
@@ -65,23 +65,29 @@ class KinematicState:
 
 
 class RobotKinematics:
-    """Evaluates :class:`KinematicState` from a plant state vector."""
+    """Evaluates :class:`KinematicState` from a plant state vector.
 
-    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+    ``description``: the robot's names and foot radius (default the project's guide dog).
+    """
+
+    def __init__(self, plant: MultibodyPlant, model: ModelInstanceIndex,
+                 description: RobotDescription | None = None) -> None:
+        description = description or get_description()
         self._plant = plant
         self._model = model
         self._context = plant.CreateDefaultContext()
-        base = plant.GetBodyByName(BASE_BODY, model)
+        self._foot_radius = description.foot_radius
+        base = plant.GetBodyByName(description.base_body, model)
         self._base = base
         self._models = [model]
         self._q_base = base.floating_positions_start()
         self._v_base = base.floating_velocities_start_in_v()
-        self._feet = [plant.GetFrameByName(name, model) for name in FOOT_FRAMES]
+        self._feet = [plant.GetFrameByName(name, model) for name in description.foot_frames]
         self._v_joints = np.array(
-            [plant.GetJointByName(n, model).velocity_start() for n in JOINT_NAMES]
+            [plant.GetJointByName(n, model).velocity_start() for n in description.joint_names]
         )
         self._q_joints = np.array(
-            [plant.GetJointByName(n, model).position_start() for n in JOINT_NAMES]
+            [plant.GetJointByName(n, model).position_start() for n in description.joint_names]
         )
         self._nq = plant.num_positions()
         self._world = plant.world_frame()
@@ -92,17 +98,18 @@ class RobotKinematics:
 
     @property
     def joint_velocity_indices(self) -> np.ndarray:
-        """Indices of the 12 leg joints (order JOINT_NAMES) in the plant's v."""
+        """Indices of the 12 leg joints (the project's order) in the plant's v."""
         return self._v_joints
 
     @property
     def joint_position_indices(self) -> np.ndarray:
-        """Indices of the 12 leg joints (order JOINT_NAMES) in the plant's q."""
+        """Indices of the 12 leg joints (the project's order) in the plant's q."""
         return self._q_joints
 
     def compute(self, x: np.ndarray) -> KinematicState:
         """The kinematic state at the plant state ``x`` = (q, v)."""
         plant, ctx, world = self._plant, self._context, self._world
+        foot_radius = self._foot_radius
         plant.SetPositionsAndVelocities(ctx, x)
         q, v = x[: self._nq], x[self._nq :]
         qb, vb = self._q_base, self._v_base
@@ -113,14 +120,14 @@ class RobotKinematics:
             X_WF = frame.CalcPoseInWorld(ctx).GetAsMatrix34()  # [R_WF | p_WF], one call
             p_WF[i] = X_WF[:, 3]
             # the shank-fixed point at the bottom of the sphere: R_FW (0, 0, -r)
-            p_FC_F = -FOOT_RADIUS * X_WF[2, :3]
+            p_FC_F = -foot_radius * X_WF[2, :3]
             J_all[3 * i : 3 * i + 3] = plant.CalcJacobianTranslationalVelocity(
                 ctx, JacobianWrtVariable.kV, frame, p_FC_F, world, world
             )
         J_legs = J_all[:, self._v_joints].reshape(4, 3, 4, 3)
         J_C = J_legs[np.arange(4), :, np.arange(4), :]  # each leg's own 3 x 3 block
         p_WC = p_WF.copy()
-        p_WC[:, 2] -= FOOT_RADIUS
+        p_WC[:, 2] -= foot_radius
         return KinematicState(
             R_WB=R_WB,
             p_WB=q[qb + 4 : qb + 7].copy(),

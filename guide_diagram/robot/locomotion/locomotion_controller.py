@@ -29,13 +29,15 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
+from guide_diagram.robot.description import RobotDescription, get_description
 from guide_diagram.robot.locomotion.gait import TrotGaitScheduler
 from guide_diagram.robot.locomotion.trot_controller import TrotController, TrotParams
-from guide_diagram.robot.model import JOINT_NAMES
 
 
 class LocomotionController(Diagram):
     """Trot locomotion controller tracking a body velocity command.
+
+    ``description``: the robot (joint names, feet, standing pose; default the guide dog).
 
     @system
     name: LocomotionController
@@ -54,8 +56,10 @@ class LocomotionController(Diagram):
         plant: MultibodyPlant,
         model: ModelInstanceIndex,
         params: TrotParams | None = None,
+        description: RobotDescription | None = None,
     ) -> None:
         super().__init__()
+        description = description or get_description()
         params = params or TrotParams()
         params = dataclasses.replace(  # validated at construction
             params, gait=dataclasses.replace(params.gait, dt=params.period)
@@ -63,10 +67,9 @@ class LocomotionController(Diagram):
         self._params = params
         builder = DiagramBuilder()
         gait = builder.AddNamedSystem("gait", TrotGaitScheduler(params.gait))
-        trot = builder.AddNamedSystem("trot", TrotController(plant, model, params))
-        limits = np.array(
-            [plant.GetJointActuatorByName(n, model).effort_limit() for n in JOINT_NAMES]
-        )
+        trot = builder.AddNamedSystem("trot", TrotController(plant, model, params, description))
+        limits = np.array([plant.GetJointActuatorByName(n, model).effort_limit()
+                           for n in description.joint_names])
         saturation = builder.AddNamedSystem("saturation", Saturation(-limits, limits))
         builder.Connect(trot.GetOutputPort("joint_torques"), saturation.get_input_port())
         builder.ExportInput(trot.GetInputPort("state"), "state")

@@ -30,6 +30,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from guide_diagram.robot.description import RobotDescription
 from guide_diagram.robot.locomotion.gait import gait_phase, leg_phases
 from guide_diagram.robot.locomotion.kinematics import KinematicState, RobotKinematics
 from guide_diagram.robot.locomotion.trot_params import GRAVITY, BodyModel, TrotParams
@@ -54,7 +55,7 @@ class TrotController(LeafSystem):
     - state (plant state q, v)
     - velocity_command (3: v_x, v_y m/s, w_z rad/s; heading frame of F_B)
     output_ports:
-    - joint_torques (12 N m, order JOINT_NAMES, unsaturated; held between ticks)
+    - joint_torques (12 N m, the description's joint order, unsaturated; held between ticks)
     @endsystem
 
     State: the torques (12, output) and :class:`TrotMemory` (33), updated every
@@ -71,12 +72,13 @@ class TrotController(LeafSystem):
         plant: MultibodyPlant,
         model: ModelInstanceIndex,
         params: TrotParams | None = None,
+        description: RobotDescription | None = None,
     ) -> None:
         super().__init__()
         self._params = params or TrotParams()
         self._params.validate()
-        self._kin = RobotKinematics(plant, model)
-        self._body = BodyModel.from_plant(plant, model, self._params.stance_width)
+        self._kin = RobotKinematics(plant, model, description)
+        self._body = BodyModel.from_plant(plant, model, self._params.stance_width, description)
         nx = plant.num_multibody_states()
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._command_port = self.DeclareVectorInputPort("velocity_command", 3)

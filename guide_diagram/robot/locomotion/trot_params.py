@@ -11,15 +11,10 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from guide_diagram.robot import loader
+from guide_diagram.robot.description import RobotDescription, get_description
 from guide_diagram.robot.locomotion.gait import GaitParams
-from guide_diagram.robot.model import (
-    BASE_BODY,
-    JOINT_NAMES,
-    KNEE_OUTBOARD,
-    NOMINAL_BASE_HEIGHT,
-    NOMINAL_JOINT_POSITIONS,
-    P_B_HFE,
-)
+from guide_diagram.robot.model import KNEE_OUTBOARD, NOMINAL_BASE_HEIGHT, P_B_HFE
 
 GRAVITY = 9.81
 
@@ -151,10 +146,14 @@ class BodyModel:
 
     @staticmethod
     def from_plant(
-        plant: MultibodyPlant, model: ModelInstanceIndex, stance_width: float
+        plant: MultibodyPlant, model: ModelInstanceIndex, stance_width: float,
+        description: RobotDescription | None = None,
     ) -> "BodyModel":
+        """At the description's standing pose (default the project's guide dog)."""
+        description = description or get_description()
         context = plant.CreateDefaultContext()
-        for name, q in zip(JOINT_NAMES, NOMINAL_JOINT_POSITIONS, strict=True):
+        q0 = loader.standing_joint_positions(description)
+        for name, q in zip(description.joint_names, q0, strict=True):
             plant.GetJointByName(name, model).set_angle(context, q)
         bodies = plant.GetBodyIndices(model)
         mass = plant.CalcTotalMass(context, [model])
@@ -165,6 +164,8 @@ class BodyModel:
             .CalcRotationalInertia()
             .CopyToFullMatrix3()
         )
-        R_WB = plant.GetBodyByName(BASE_BODY, model).EvalPoseInWorld(context).rotation().matrix()
-        r_hip = np.column_stack([P_B_HFE[:, 0], np.sign(P_B_HFE[:, 1]) * stance_width])
+        base = plant.GetBodyByName(description.base_body, model)
+        R_WB = base.EvalPoseInWorld(context).rotation().matrix()
+        hips = loader.hip_positions_B(description)
+        r_hip = np.column_stack([hips[:, 0], np.sign(hips[:, 1]) * stance_width])
         return BodyModel(float(mass), R_WB.T @ I_W @ R_WB, r_hip)
