@@ -45,6 +45,7 @@ def test_wheel_holds_every_subpackage_and_the_data(wheel):
                  "evaluation", "study", "analysis"):
         assert f"guide_diagram/{role}/__init__.py" in names, role
     assert "guide_diagram/robot/models/guide_dog.sdf" in names
+    assert "guide_diagram/robot/descriptions/anymal_c.yaml" in names
     assert "guide_diagram/scenarios/stop-force-ideal.yaml" in names
     assert not any(n.startswith(("tests/", "experiments/", "benchmarks/")) for n in names)
 

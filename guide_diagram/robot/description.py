@@ -22,7 +22,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from guide_diagram.validation import finite_vector, positive, require
 
@@ -239,6 +240,29 @@ def _path_of(name_or_path: str | Path) -> Path:
     return path
 
 
+def _failing_field(text: str) -> str | None:
+    """The top-level key (or ``legs[i]``) of ``text`` that does not load by itself: a
+    wrong type is reported by the typed loader without its key."""
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    if not isinstance(raw, dict):
+        return None
+    for key, value in raw.items():
+        try:
+            yaml_load_typed(schema=RobotDescription, data=yaml_dump({key: value}))
+        except (RuntimeError, ValueError, TypeError):
+            if key == "legs" and isinstance(value, list):
+                for i, leg in enumerate(value):
+                    try:
+                        yaml_load_typed(schema=LegDescription, data=yaml_dump(leg))
+                    except (RuntimeError, ValueError, TypeError):
+                        return f"robot.legs[{i}]"
+            return f"robot.{key}"
+    return None
+
+
 def load_description(name_or_path: str | Path) -> RobotDescription:
     """The description of a built-in robot (a name) or of a YAML file, validated.
 
@@ -255,6 +279,9 @@ def load_description(name_or_path: str | Path) -> RobotDescription:
         return description
     except (RuntimeError, ValueError, TypeError) as e:
         message = " ".join(str(e).split())
+        if not message.startswith("robot."):
+            name = _failing_field(text)
+            message = f"{name}: {message}" if name and name not in message else message
         raise ValueError(f"robot description {path}: {message}") from e
 
 

@@ -90,7 +90,7 @@ def _prepared_urdf(description: RobotDescription, share: Path) -> tuple[str, dic
                 if obj is None:
                     link.remove(element)
                 else:
-                    mesh.set("filename", str(obj))
+                    mesh.set("filename", obj.resolve().as_uri())
     efforts = {}
     for joint in root.iter("joint"):
         limit = joint.find("limit")

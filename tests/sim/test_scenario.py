@@ -193,6 +193,7 @@ def test_scripted_wrench_rules():
     "field, changes",
     [
         ("locomotion", lambda: {"locomotion": "walk"}),
+        ("robot", lambda: {"robot": "spot"}),
         ("slope_source", lambda: {"slope_source": "lidar"}),
         ("stiffness_policy", lambda: {"stiffness_policy": "up"}),
         ("damping_policy", lambda: {"damping_policy": "n"}),
@@ -369,3 +370,14 @@ def test_yaw_policies_load_from_yaml_and_are_validated():
         load_scenario("stop-force-ideal", overrides="yaw_stiffness_policy: Q")
     with pytest.raises(ValueError, match="yaw_policy.lookahead"):
         load_scenario("stop-force-ideal", overrides="yaw_policy: {lookahead: -1.0}")
+
+
+def test_robot_field_loads_from_an_override():
+    from guide_diagram.robot.loader import extra_available
+
+    assert load_scenario("stop-force").robot == "guide_dog"
+    if not extra_available():
+        with pytest.raises(ValueError, match=r"pip install '\.\[robots\]'"):
+            load_scenario("stop-force", "robot: anymal_c")
+    else:
+        assert load_scenario("stop-force", "robot: anymal_c").robot == "anymal_c"

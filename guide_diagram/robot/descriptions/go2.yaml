@@ -1,0 +1,22 @@
+# Unitree Go2, from example-robot-data (go2_description, BSD-3): the small-robot example
+# (about 16 kg). Legs FR/FL/RR/RL map to RF/LF/RH/LH; knees bend backwards. The foot
+# link's origin is taken as the centre of a 22 mm foot sphere (the description's foot
+# collision is a convex mesh). The 40 cm handle rises from the rear top of the torso; the
+# depth-camera frame is at the head's front face, 30 deg down (the description has none).
+name: go2
+model: {package: example-robot-data, file: robots/go2_description/urdf/go2.urdf}
+base_body: base
+legs:
+  - {name: LF, joints: [FL_hip_joint, FL_thigh_joint, FL_calf_joint], foot_frame: FL_foot_centre, foot_body: FL_foot, stance_guess: [0.0, 0.8, -1.5]}
+  - {name: RF, joints: [FR_hip_joint, FR_thigh_joint, FR_calf_joint], foot_frame: FR_foot_centre, foot_body: FR_foot, stance_guess: [0.0, 0.8, -1.5]}
+  - {name: LH, joints: [RL_hip_joint, RL_thigh_joint, RL_calf_joint], foot_frame: RL_foot_centre, foot_body: RL_foot, stance_guess: [0.0, 0.8, -1.5]}
+  - {name: RH, joints: [RR_hip_joint, RR_thigh_joint, RR_calf_joint], foot_frame: RR_foot_centre, foot_body: RR_foot, stance_guess: [0.0, 0.8, -1.5]}
+foot_radius: 0.022
+foot_friction: 0.8
+body_box: [0.38, 0.1, 0.1]
+nominal_base_height: 0.3
+fall_height: 0.14
+handle: {body: guide_handle, grip_frame: handle_grip, mount: [-0.15, 0.0, 0.05], pitch_deg: 35.0, length: 0.40, mass: 0.3}
+camera: {frame: front_camera, parent: base, xyz: [0.29, 0.0, 0.0], pitch_deg: 30.0}
+trot: {swing_height: 0.06, max_step: 0.12}
+gait_period: 0.4
