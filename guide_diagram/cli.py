@@ -202,7 +202,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise ValueError(f"--repeats must be in [1, 100] (got {args.repeats})")
     from guide_diagram.sim.bench import run_bench
 
-    result = run_bench(duration=args.duration, repeats=args.repeats)
+    result = run_bench(duration=args.duration, repeats=args.repeats, robot=args.robot)
     text = json.dumps(result, indent=2, sort_keys=True)
     print(text)
     if args.out:
@@ -298,6 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=float, default=5.0, help="simulated s per measurement")
     bench.add_argument("--repeats", type=int, default=1, help="best of N alternating runs")
     bench.add_argument("--out", default=None, help="also write the JSON here")
+    bench.add_argument("--robot", default="guide_dog",
+                       help="the robot of every measurement (guide_dog, anymal_c, b1, go2)")
     bench.set_defaults(func=_cmd_bench)
     return parser
 

@@ -10,10 +10,12 @@ import dataclasses
 import functools
 from typing import Any
 
+import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
 from guide_diagram.robot import loader
 from guide_diagram.robot import model as own_model
@@ -51,6 +53,26 @@ def add_robot_plant(
         terrain_module.add_terrain(plant, terrain)
     if finalize:
         plant.Finalize()
+    return plant, scene_graph, model
+
+
+def add_standing_robot(builder: DiagramBuilder, description: RobotDescription, kp: float,
+                       kd: float, time_step: float = 1e-3, terrain: Any = None):
+    """:func:`guide_diagram.robot.model.add_standing_plant` for the description's robot."""
+    plant, scene_graph, model = add_robot_plant(
+        builder, description, terrain, own_model.PlantParams(time_step=time_step),
+        finalize=False)
+    for name in description.joint_names:
+        plant.GetJointActuatorByName(name, model).set_controller_gains(
+            PdControllerGains(p=kp, d=kd))
+    plant.Finalize()
+    n = len(description.joint_names)
+    q0 = loader.standing_joint_positions(description)
+    desired = builder.AddNamedSystem(
+        "standing_desired_state", ConstantVectorSource(np.concatenate([q0, np.zeros(n)])))
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(model))
+    feedforward = builder.AddNamedSystem("standing_feedforward", ConstantVectorSource(np.zeros(n)))
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(model))
     return plant, scene_graph, model
 
 

@@ -21,7 +21,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from guide_diagram.robot import model as robot
+from guide_diagram.robot.description import DEFAULT_ROBOT, get_description
 from guide_diagram.robot.locomotion.trot_controller import TrotParams
+from guide_diagram.robot.robot_plant import add_standing_robot
 from guide_diagram.sim.walk import simulate_walk
 
 #: Joint PD gains of the standing benchmark (N m/rad, N m s/rad).
@@ -29,12 +31,18 @@ STAND_KP = 300.0
 STAND_KD = 8.0
 
 
-def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = None) -> float:
+def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = None,
+                robot_name: str = DEFAULT_ROBOT) -> float:
     """Real-time factor of the plant standing under the actuators' C++ PD controllers."""
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
     builder = DiagramBuilder()
-    robot.add_standing_plant(builder, STAND_KP, STAND_KD, time_step=time_step, terrain=terrain)
+    if robot_name == DEFAULT_ROBOT:
+        robot.add_standing_plant(builder, STAND_KP, STAND_KD, time_step=time_step,
+                                 terrain=terrain)
+    else:
+        add_standing_robot(builder, get_description(robot_name), STAND_KP, STAND_KD,
+                           time_step=time_step, terrain=terrain)
     simulator = Simulator(builder.Build())
     simulator.Initialize()
     start = time.perf_counter()
@@ -43,12 +51,14 @@ def rtf_physics(duration: float = 5.0, time_step: float = 1e-3, terrain: Any = N
 
 
 def rtf_walk(duration: float = 5.0, time_step: float = 1e-3,
-             period: float | None = None) -> float:
+             period: float | None = None, robot_name: str = DEFAULT_ROBOT) -> float:
     """Real-time factor of the trot controller (tick ``period``, default TrotParams') walking
     0.5 m/s, flat."""
     period = TrotParams().period if period is None else period
+    extra = {} if robot_name == DEFAULT_ROBOT else {"description": get_description(robot_name)}
     _, summary = simulate_walk(
-        (0.5, 0.0, 0.0), duration=duration, time_step=time_step, params=TrotParams(period=period)
+        (0.5, 0.0, 0.0), duration=duration, time_step=time_step, params=TrotParams(period=period),
+        **extra,
     )
     if summary["fell"]:
         raise RuntimeError("the robot fell during the walking benchmark")
@@ -59,14 +69,15 @@ def rtf_walk(duration: float = 5.0, time_step: float = 1e-3,
 FULL_LOOP_SCENARIO = "study-test-2"
 
 
-def rtf_full(duration: float = 5.0) -> dict[str, float]:
+def rtf_full(duration: float = 5.0, robot_name: str = DEFAULT_ROBOT) -> dict[str, float]:
     """Real-time factor and peak memory of the default closed loop over ``duration`` s."""
     import resource
 
     from guide_diagram.sim.run import run
     from guide_diagram.sim.scenario import load_scenario
 
-    _, summary = run(load_scenario(FULL_LOOP_SCENARIO), duration=duration)
+    overrides = None if robot_name == DEFAULT_ROBOT else f"robot: {robot_name}"
+    _, summary = run(load_scenario(FULL_LOOP_SCENARIO, overrides), duration=duration)
     if summary["fell"]:
         raise RuntimeError(f"the robot fell during the {FULL_LOOP_SCENARIO} benchmark")
     return {
@@ -76,7 +87,8 @@ def rtf_full(duration: float = 5.0) -> dict[str, float]:
 
 
 def run_bench(
-    duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1, full: bool = True
+    duration: float = 5.0, time_step: float = 1e-3, repeats: int = 1, full: bool = True,
+    robot: str = DEFAULT_ROBOT,
 ) -> dict[str, float]:
     """The real-time factors measured in one run, and their ratios.
 
@@ -87,10 +99,10 @@ def run_bench(
         raise ValueError(f"repeats must be >= 1, got {repeats}")
     physics, walk, loop, rss = 0.0, 0.0, 0.0, 0.0
     for _ in range(repeats):
-        physics = max(physics, rtf_physics(duration, time_step))
-        walk = max(walk, rtf_walk(duration, time_step))
+        physics = max(physics, rtf_physics(duration, time_step, robot_name=robot))
+        walk = max(walk, rtf_walk(duration, time_step, robot_name=robot))
         if full:
-            result = rtf_full(duration)
+            result = rtf_full(duration, robot)
             loop, rss = max(loop, result["rtf_full"]), max(rss, result["peak_rss_mb"])
     out = {
         "rtf_physics": physics,
@@ -99,6 +111,7 @@ def run_bench(
         "duration": duration,
         "time_step": time_step,
         "repeats": repeats,
+        "robot": robot,
     }
     if full:
         out.update(rtf_full=loop, full_over_physics=loop / physics, peak_rss_mb=rss,
