@@ -34,7 +34,7 @@ from guide_diagram.world.human import HumanModel
 from guide_diagram.world.scripted_wrench import ScriptedWrench
 
 
-def _initial_grip_position(start_pose: list[float], robot: str) -> np.ndarray:
+def _initial_grip_position(start_pose: list[float], robot: str = "guide_dog") -> np.ndarray:
     x, y, yaw = start_pose
     r = grip_offset(robot)
     dx, dy = rotate_xy(r[0], r[1], yaw)
