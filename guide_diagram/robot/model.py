@@ -197,6 +197,16 @@ class PlantParams:
         in_range(self.sap_near_rigid_threshold, 0.0, 10.0, f"{prefix}.sap_near_rigid_threshold")
 
 
+def plant_config(params: PlantParams) -> MultibodyPlantConfig:
+    """The ``MultibodyPlantConfig`` of ``params`` (every robot's plant is built from it)."""
+    return MultibodyPlantConfig(
+        time_step=params.time_step,
+        discrete_contact_approximation=params.discrete_contact_approximation,
+        contact_model=params.contact_model,
+        sap_near_rigid_threshold=params.sap_near_rigid_threshold,
+    )
+
+
 def add_plant(
     builder: DiagramBuilder,
     time_step: float = PLANT_TIME_STEP,
@@ -219,13 +229,7 @@ def add_plant(
         (plant, scene_graph, model instance of the guide dog)
     """
     params = params if params is not None else PlantParams(time_step=time_step)
-    config = MultibodyPlantConfig(
-        time_step=params.time_step,
-        discrete_contact_approximation=params.discrete_contact_approximation,
-        contact_model=params.contact_model,
-        sap_near_rigid_threshold=params.sap_near_rigid_threshold,
-    )
-    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant, scene_graph = AddMultibodyPlant(plant_config(params), builder)
     model = add_guide_dog(plant)
     if params.model_mismatch > 0.0:
         add_payload(plant, model, params.model_mismatch * mass_and_inertia_zz()[0])
