@@ -131,6 +131,10 @@ class RobotDescription:
         trot: trot-controller values for this robot (``TrotParams`` field names, floats);
             ``base_height`` defaults to ``nominal_base_height``.
         gait_period: trot cycle period [s].
+        tick: the step shared by the plant, the trot controller and the observer on this
+            robot [s]; 0 (default): the project's 5 ms. ANYmal C has 2.5 ms: at 5 ms it
+            fell in ``slope-tank`` (at 24.7 s, a yaw oscillation on the uphill at c_k = 2),
+            at 2.5 ms it completes.
     """
 
     name: str = ""
@@ -147,6 +151,7 @@ class RobotDescription:
     camera: CameraDescription = field(default_factory=CameraDescription)
     trot: dict[str, float] = field(default_factory=dict)
     gait_period: float = 0.5
+    tick: float = 0.0
 
     def __post_init__(self) -> None:
         # The empty description is the typed YAML loader's starting point (it builds the
@@ -201,6 +206,9 @@ class RobotDescription:
             require(isinstance(value, float) and math.isfinite(value),
                     f"{prefix}.trot.{key} must be a finite number (got {value!r})")
         positive(self.gait_period, f"{prefix}.gait_period")
+        require(self.tick == 0.0 or 1e-4 <= self.tick <= 0.01,
+                f"{prefix}.tick must be 0 (the project's step) or in [0.0001, 0.01] s "
+                f"(got {self.tick})")
 
     # -- what the rest of the project reads ----------------------------------------------
     @property

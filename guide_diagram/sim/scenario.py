@@ -224,6 +224,26 @@ def _sets(data: object, block: str, key: str) -> bool:
 DERIVED_SEEDS: tuple[tuple[str, str], ...] = (("slope", "seed"), ("camera", "noise_seed"))
 
 
+#: The rates a robot's description sets (its ``tick``) when the YAML does not set them.
+ROBOT_TICK_FIELDS: tuple[tuple[str, str], ...] = (
+    ("plant", "time_step"), ("trot", "period"), ("observer", "period"))
+
+
+def apply_robot_tick(scenario: Scenario, explicit: set[tuple[str, str]] = frozenset()
+                     ) -> Scenario:
+    """The robot's tick rule: a described robot with a ``tick`` (ANYmal C: 2.5 ms, the
+    rate at which it walks the slope) runs its plant, trot controller and observer at it,
+    except for the fields the YAML sets. The guide dog has none (the project's 5 ms)."""
+    if scenario.robot not in builtin_robots():
+        return scenario
+    tick = get_description(scenario.robot).tick
+    if tick > 0:
+        for block, key in ROBOT_TICK_FIELDS:
+            if (block, key) not in explicit:
+                setattr(getattr(scenario, block), key, tick)
+    return scenario
+
+
 def derive_seeds(scenario: Scenario, explicit: set[tuple[str, str]] = frozenset()) -> Scenario:
     """The seed rule: every random source not set explicitly takes the scenario's ``seed``.
 
@@ -284,7 +304,7 @@ def load_scenario(
     text = read_yaml_file(filename)
     source = f"scenario file {filename}"
     scenario, raw = _load_text(text, str(filename), None)
-    explicit = {pair for pair in DERIVED_SEEDS if _sets(raw, *pair)}
+    explicit = {pair for pair in DERIVED_SEEDS + ROBOT_TICK_FIELDS if _sets(raw, *pair)}
     if isinstance(overrides, str):
         overrides = [overrides]
     for override in overrides or []:
@@ -294,7 +314,7 @@ def load_scenario(
         scenario, raw = _load_text(override, label, scenario,
                                    f"scenario file {filename} with overrides: in the overrides "
                                    f"({override.strip()!r})")
-        explicit |= {pair for pair in DERIVED_SEEDS if _sets(raw, *pair)}
+        explicit |= {pair for pair in DERIVED_SEEDS + ROBOT_TICK_FIELDS if _sets(raw, *pair)}
         source = f"scenario file {filename} with overrides"
     if scenario.name == "custom":
         scenario.name = filename.stem
@@ -302,4 +322,4 @@ def load_scenario(
         scenario.validate()
     except ValueError as e:
         raise ValueError(f"{source}: {e}") from e
-    return derive_seeds(scenario, explicit)
+    return derive_seeds(apply_robot_tick(scenario, explicit), explicit)

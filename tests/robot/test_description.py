@@ -52,6 +52,7 @@ def _variant(tmp_path, old: str, new: str):
     ("joints: [LF_HAA, LF_HFE, LF_KFE]", "joints: [LF_HAA, LF_HFE]", "robot.legs[0].joints"),
     ("fall_height: 0.25", "fall_height: 0.9", "robot.fall_height"),
     ("gait_period: 0.5", "gait_period: 0.5\nwheels: 4", "wheels"),
+    ("gait_period: 0.5", "gait_period: 0.5\ntick: 0.5", "robot.tick"),
 ])
 def test_a_bad_field_is_one_line_naming_the_file_and_the_field(tmp_path, old, new, field):
     path = _variant(tmp_path, old, new)

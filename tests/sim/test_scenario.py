@@ -12,6 +12,7 @@ from guide_diagram.control.path_config import Arc, Line, PathConfig
 from guide_diagram.control.policies import PolicyParams
 from guide_diagram.control.tank import TankParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
+from guide_diagram.robot.loader import EXTRA_HINT, extra_available
 from guide_diagram.sim.scenario import Scenario, builtin_scenarios, load_scenario
 from guide_diagram.world.scripted_wrench import ScriptedWrenchConfig
 from guide_diagram.world.slope_profile import SlopePoint
@@ -381,3 +382,16 @@ def test_robot_field_loads_from_an_override():
             load_scenario("stop-force", "robot: anymal_c")
     else:
         assert load_scenario("stop-force", "robot: anymal_c").robot == "anymal_c"
+
+
+@pytest.mark.skipif(not extra_available(), reason=EXTRA_HINT)
+@pytest.mark.robots
+def test_a_robots_tick_sets_the_rates_the_yaml_leaves():
+    """ANYmal C's description gives a 2.5 ms tick: plant, trot and observer take it unless
+    the YAML sets them; the guide dog keeps the project's 5 ms."""
+    s = load_scenario("slope-tank", overrides="robot: anymal_c")
+    assert (s.plant.time_step, s.trot.period, s.observer.period) == (0.0025, 0.0025, 0.0025)
+    s = load_scenario("slope-tank", overrides=["robot: anymal_c", "trot: {period: 0.005}"])
+    assert (s.plant.time_step, s.trot.period, s.observer.period) == (0.0025, 0.005, 0.0025)
+    s = load_scenario("slope-tank")
+    assert (s.plant.time_step, s.trot.period, s.observer.period) == (0.005, 0.005, 0.005)

@@ -21,3 +21,4 @@ fall_height: 0.25
 handle: {body: guide_handle, grip_frame: handle_grip, mount: [-0.25, 0.0, 0.09], pitch_deg: 35.0, length: 0.40, mass: 0.5}
 camera: {frame: depth_camera_front_depth_optical_frame}
 gait_period: 0.5
+tick: 0.0025   # plant, trot controller and observer at 400 Hz (ANYmal's rate; it falls on the slope at 5 ms)
