@@ -33,9 +33,11 @@ CASES = {
     # reference acceleration) joined the logs: the other arrays are unchanged.
     ("stop-force-ideal", None): "19cad2b95baf6c82ba5b50d7893e5072adfc53b9c7bf8f5457b6e4e56216f803",
     # The walking robot with observer, camera and user: the first 3 s of study test 2
-    # (re-recorded when the observer moved to 400 Hz, and for the new trot controller at
-    # K_P = 5, the realistic senses and the user on the terrain, and the ddp_R log).
-    ("study-test-2", 3.0): "356edc20bb1e24b11aa88c3adca939150163f0ba1e6408f4242438b4e0b60bb4",
+    # (re-recorded when the observer moved to 400 Hz, for the trot controller at K_P = 5,
+    # the realistic senses, the user on the terrain and the ddp_R log; and for the 5 ms
+    # plant with SAP beta 0.1, the 200 Hz controller and step-consistent observer, the
+    # controller reading the drives and the user at 100 Hz).
+    ("study-test-2", 3.0): "f0e1bb44f67ffd127a14a0f8031222a91c2f2ef50ee0af35adab9db1628d17df",
 }
 
 
