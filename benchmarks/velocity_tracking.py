@@ -1,7 +1,7 @@
 r"""Velocity tracking of the trot controller: step responses, slope speed errors, handle pulls.
 
-Usage: ``.venv/bin/python benchmarks/velocity_tracking.py [--out DIR] [--period S] [--time-step S] [PART ...]``
-with parts ``steps``, ``slopes``, ``pulls`` (default all). Writes ``DIR/velocity_tracking.json``
+Usage: ``.venv/bin/python benchmarks/velocity_tracking.py [--out DIR] [--period S]
+[--time-step S] [PART ...]`` with parts ``steps``, ``slopes``, ``pulls`` (default all). Writes ``DIR/velocity_tracking.json``
 and ``DIR/velocity_tracking.png`` (default DIR: ``benchmarks/out``).
 
 **Step responses, measured while walking.** The robot trots at the base command
