@@ -1,8 +1,9 @@
 r"""Velocity tracking of the trot controller: step responses, slope speed errors, handle pulls.
 
 Usage: ``.venv/bin/python benchmarks/velocity_tracking.py [--out DIR] [--period S]
-[--time-step S] [PART ...]`` with parts ``steps``, ``slopes``, ``pulls`` (default all). Writes ``DIR/velocity_tracking.json``
-and ``DIR/velocity_tracking.png`` (default DIR: ``benchmarks/out``).
+[--time-step S] [PART ...]`` with parts ``steps``, ``slopes``, ``pulls`` (default all).
+Writes ``DIR/velocity_tracking.json`` and ``DIR/velocity_tracking.png`` (default DIR:
+``benchmarks/out``; ``benchmarks/results`` keeps those of the default loop).
 
 **Step responses, measured while walking.** The robot trots at the base command
 u_0 = (0.3 m/s, 0, 0) and, from t = 2 s, the command of one axis alternates every
