@@ -9,11 +9,13 @@ plant, contact model and time step as the walking runs, with no Python in the lo
 the ceiling the Python controller is measured against. ``rtf_walk`` is the trot controller
 walking at 0.5 m/s on flat ground. Both are measured in one process by :func:`run_bench`
 (simulated time over wall time of ``Simulator.AdvanceTo``, after ``Initialize``; building
-and the first-call costs are left out; optionally the best of a few alternating runs).
+and the first-call costs are left out), with repeats the median and spread of alternating
+runs.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 from typing import Any
 
@@ -87,34 +89,48 @@ def rtf_full(duration: float = 5.0, robot_name: str = DEFAULT_ROBOT) -> dict[str
     }
 
 
+def _spread(values: list[float]) -> dict[str, float]:
+    return {"median": float(statistics.median(values)), "min": min(values), "max": max(values)}
+
+
 def run_bench(
-    duration: float = 5.0, time_step: float = PLANT_TIME_STEP, repeats: int = 1, full: bool = True,
-    robot: str = DEFAULT_ROBOT,
+    duration: float = 5.0, time_step: float | None = None, repeats: int = 1,
+    full: bool = True, robot: str = DEFAULT_ROBOT,
 ) -> dict[str, float]:
     """The real-time factors measured in one run, and their ratios.
 
-    With ``repeats`` > 1 the two measurements alternate and the best of each is kept (as
-    ``timeit`` does): on a shared machine the fastest run is the one least slowed by others.
+    With ``repeats`` > 1 the measurements alternate (physics, walk, full, physics, ...);
+    each factor is reported as the median of its repeats, with the spread (min, max) in
+    ``spread``, and the ratios are those of the medians. ``time_step`` None: the robot's
+    tick (:attr:`~guide_diagram.robot.description.RobotDescription.tick`) or the project's
+    :data:`~guide_diagram.robot.model.PLANT_TIME_STEP`; ``rtf_full`` runs the scenario's.
     """
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
-    physics, walk, loop, rss = 0.0, 0.0, 0.0, 0.0
+    if time_step is None:
+        time_step = get_description(robot).tick or PLANT_TIME_STEP
+    physics, walk, loop, rss = [], [], [], 0.0
     for _ in range(repeats):
-        physics = max(physics, rtf_physics(duration, time_step, robot_name=robot))
-        walk = max(walk, rtf_walk(duration, time_step, robot_name=robot))
+        physics.append(rtf_physics(duration, time_step, robot_name=robot))
+        walk.append(rtf_walk(duration, time_step, period=time_step, robot_name=robot))
         if full:
             result = rtf_full(duration, robot)
-            loop, rss = max(loop, result["rtf_full"]), max(rss, result["peak_rss_mb"])
+            loop.append(result["rtf_full"])
+            rss = max(rss, result["peak_rss_mb"])
+    spread = {"rtf_physics": _spread(physics), "rtf_walk": _spread(walk)}
     out = {
-        "rtf_physics": physics,
-        "rtf_walk": walk,
-        "walk_over_physics": walk / physics,
+        "rtf_physics": spread["rtf_physics"]["median"],
+        "rtf_walk": spread["rtf_walk"]["median"],
+        "walk_over_physics": spread["rtf_walk"]["median"] / spread["rtf_physics"]["median"],
         "duration": duration,
         "time_step": time_step,
         "repeats": repeats,
         "robot": robot,
     }
     if full:
-        out.update(rtf_full=loop, full_over_physics=loop / physics, peak_rss_mb=rss,
-                   full_scenario=FULL_LOOP_SCENARIO)
+        spread["rtf_full"] = _spread(loop)
+        out.update(rtf_full=spread["rtf_full"]["median"],
+                   full_over_physics=spread["rtf_full"]["median"] / out["rtf_physics"],
+                   peak_rss_mb=rss, full_scenario=FULL_LOOP_SCENARIO)
+    out["spread"] = spread
     return out

@@ -17,3 +17,15 @@ def test_rtf_physics_runs_and_validates():
         bench.rtf_physics(duration=0.0)
     with pytest.raises(ValueError, match="repeats"):
         bench.run_bench(repeats=0)
+
+
+def test_run_bench_reports_the_median_and_spread_of_its_repeats(monkeypatch):
+    """Alternating repeats: each factor is the median of its runs, with (min, max)."""
+    values = {"physics": iter([10.0, 30.0, 20.0]), "walk": iter([3.0, 1.0, 2.0])}
+    monkeypatch.setattr(bench, "rtf_physics", lambda *a, **k: next(values["physics"]))
+    monkeypatch.setattr(bench, "rtf_walk", lambda *a, **k: next(values["walk"]))
+    out = bench.run_bench(repeats=3, full=False)
+    assert out["rtf_physics"] == 20.0 and out["rtf_walk"] == 2.0
+    assert out["spread"]["rtf_physics"] == {"median": 20.0, "min": 10.0, "max": 30.0}
+    assert out["walk_over_physics"] == 0.1
+    assert out["time_step"] == 0.005  # the guide dog's tick
