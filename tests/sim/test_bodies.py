@@ -32,3 +32,27 @@ def test_ideal_body_ports_and_user(with_user):
     assert ("p_H" in body.logs) == with_user
     assert body.walking is None
     assert (body.camera is not None) == (scenario.slope_source == "camera")
+
+
+@pytest.mark.parametrize("drives", [True, False])
+def test_the_locomotion_controller_reads_what_the_observer_reads(drives):
+    """With the drives' senses on, the trot controller's state input is the drives'
+    measured state (as the observer's); with them off, both read the plant state."""
+    from guide_diagram.sim.diagram import build_guide_diagram
+
+    overrides = "" if drives else "senses: {proprioception: {enabled: false}}\n"
+    built = build_guide_diagram(load_scenario("stop-force", overrides=overrides),
+                                with_loggers=False)
+    connections = built.diagram.connection_map()
+    by_name = {s.get_name(): s for s in built.diagram.GetSystems()}
+    controller = built.walking.controller
+    observer = by_name["momentum_observer"]
+
+    def source(system, port):
+        sys, index = connections[(system, system.GetInputPort(port).get_index())]
+        return sys.get_name(), sys.get_output_port(index).get_name()
+
+    expected = ("proprioception", "measured_state") if drives else (
+        built.walking.plant.get_name(), built.walking.plant.get_state_output_port().get_name())
+    assert source(observer, "state") == expected
+    assert source(controller, "state") == expected
