@@ -19,3 +19,10 @@ fall_height: 0.25
 handle: {body: guide_handle, grip_frame: handle_grip, mount: [-0.2, 0.0, 0.075], pitch_deg: 35.0, length: 0.40, mass: 0.5}
 camera: {frame: front_camera, parent: trunk, xyz: [0.33, 0.0, 0.0], pitch_deg: 30.0}
 gait_period: 0.5
+# The nominal footholds 0.277 m from the body axis, not the standing feet's 0.199 m (under the
+# thighs): a trot pair corrects only the lateral velocity error along its diagonal, a share
+# sin^2(theta) with tan(theta) = stance_width / hip_x. At 0.199 / 0.346 (theta 29.9 deg,
+# share 0.25) the lateral command lagged by 0.229 s at 0.33 Hz (guide dog 0.148 s) and the
+# user-admittance loop of slope-tank grew a 0.33 Hz lateral-yaw oscillation until B1 fell;
+# 0.277 m gives the guide dog's and ANYmal's diagonal (0.8 hip_x, theta 38.7 deg).
+trot: {stance_width: 0.277}
