@@ -36,7 +36,7 @@ def test_mass_and_inertia_from_the_plant(name, mass):
 @robots
 @pytest.mark.robots
 def test_robot_trot_params_fill_defaults_and_keep_the_scenarios():
-    d = get_description("b1")
+    d = get_description("anymal_c")
     p = robot_trot_params(None, d)
     assert p.base_height == d.nominal_base_height
     assert p.stance_width == pytest.approx(loader.stance_width(d))
@@ -44,3 +44,18 @@ def test_robot_trot_params_fill_defaults_and_keep_the_scenarios():
     assert kept.base_height == 0.5
     go2 = robot_trot_params(None, get_description("go2"))
     assert go2.gait.period == 0.4 and go2.max_step == 0.12
+
+
+@robots
+@pytest.mark.robots
+def test_b1_trots_on_the_guide_dogs_diagonal():
+    """B1's standing feet (under the thighs) make a trot diagonal of 30 deg, a quarter of
+    the lateral authority; its footholds take the guide dog's diagonal (0.8 hip_x)."""
+    d = get_description("b1")
+    p = robot_trot_params(None, d)
+    hip_x = abs(loader.hip_positions_B(d)[0, 0])
+    own = model.P_B_HFE[0, 0]
+    assert loader.stance_width(d) / hip_x < 0.6
+    assert p.stance_width / hip_x == pytest.approx(
+        (abs(model.P_B_HFE[0, 1]) + model.KNEE_OUTBOARD) / own, abs=0.01)
+    assert robot_trot_params(TrotParams(stance_width=0.25), d).stance_width == 0.25
