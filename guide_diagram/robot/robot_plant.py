@@ -1,5 +1,5 @@
 """Plants of a described robot: the simulated plant with its terrain, the estimators' nominal
-model, and the numbers read from it (mass, yaw inertia, grip offset).
+model, and the numbers read from it (mass, yaw inertia, grip offset, swing-foot mass).
 
 For the project's own robot (``guide_dog``, the default) every function here is the one of
 :mod:`guide_diagram.robot.model` / :mod:`guide_diagram.robot.grip`, so the default runs stay
@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -103,6 +103,32 @@ def mass_and_inertia_zz(robot: str = "guide_dog") -> tuple[float, float]:
     """(total mass kg, yaw inertia about the CoM kg m^2) of a built-in robot at its standing
     pose: M = diag(m, m, I_zz) of the admittance (paper Sec. V)."""
     return _mass_and_inertia_zz(robot)
+
+
+@functools.cache
+def swing_foot_mass(robot: str = "guide_dog") -> float:
+    """Operational-space mass of a swing foot [kg] of a built-in robot at its standing pose:
+    the mean diagonal entry, over the three axes and the four legs, of
+    Lambda = (J M_ll^-1 J^T)^-1, J the foot sphere's bottom point Jacobian w.r.t. the leg's
+    joint speeds and M_ll their block of the mass matrix (the base held). It is the mass
+    the Cartesian swing PD (``TrotParams.swing_kp``, ``swing_kd``) accelerates: gains
+    scaled by the ratio of two robots' values give both the same swing natural frequency
+    and damping ratio. Guide dog 0.50 kg, ANYmal C 1.59 kg (its knee drive sits at the
+    knee), B1 0.85 kg, Go2 0.23 kg."""
+    description = get_description(robot)
+    plant = nominal_robot_plant(description, 0.0)
+    context = plant.CreateDefaultContext()
+    M = plant.CalcMassMatrix(context)
+    world = plant.world_frame()
+    diagonals = []
+    for leg in description.legs:
+        v = [plant.GetJointByName(name).velocity_start() for name in leg.joints]
+        J = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, plant.GetFrameByName(leg.foot_frame),
+            [0.0, 0.0, -description.foot_radius], world, world)[:, v]
+        Lambda = np.linalg.inv(J @ np.linalg.solve(M[np.ix_(v, v)], J.T))
+        diagonals.append(np.diag(Lambda))
+    return float(np.mean(diagonals))
 
 
 @functools.cache

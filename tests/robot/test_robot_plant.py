@@ -12,6 +12,7 @@ from guide_diagram.robot.robot_plant import (
     grip_offset,
     mass_and_inertia_zz,
     robot_trot_params,
+    swing_foot_mass,
 )
 
 robots = pytest.mark.skipif(not loader.extra_available(), reason=loader.EXTRA_HINT)
@@ -59,3 +60,20 @@ def test_b1_trots_on_the_guide_dogs_diagonal():
     assert p.stance_width / hip_x == pytest.approx(
         (abs(model.P_B_HFE[0, 1]) + model.KNEE_OUTBOARD) / own, abs=0.01)
     assert robot_trot_params(TrotParams(stance_width=0.25), d).stance_width == 0.25
+
+
+def test_guide_dog_swing_foot_mass():
+    assert swing_foot_mass("guide_dog") == pytest.approx(0.496, abs=0.005)
+
+
+@robots
+@pytest.mark.robots
+def test_anymal_swing_gains_are_the_guide_dogs_scaled_by_the_swing_foot_mass():
+    """ANYmal C's heavier legs (knee drive at the knee): the guide dog's swing PD times the
+    mass ratio, so the swing keeps the guide dog's natural frequency and damping ratio."""
+    ratio = swing_foot_mass("anymal_c") / swing_foot_mass("guide_dog")
+    assert ratio == pytest.approx(3.2, abs=0.02)
+    default = TrotParams()
+    p = robot_trot_params(None, get_description("anymal_c"))
+    assert p.swing_kp == pytest.approx(default.swing_kp * ratio, rel=0.01)
+    assert p.swing_kd == pytest.approx(default.swing_kd * ratio, rel=0.01)

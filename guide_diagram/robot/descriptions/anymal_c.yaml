@@ -21,4 +21,10 @@ fall_height: 0.25
 handle: {body: guide_handle, grip_frame: handle_grip, mount: [-0.25, 0.0, 0.09], pitch_deg: 35.0, length: 0.40, mass: 0.5}
 camera: {frame: depth_camera_front_depth_optical_frame}
 gait_period: 0.5
+# Swing PD scaled to the leg: the guide dog's 700 N/m, 20 N s/m times the ratio of the swing
+# foot's operational-space mass, 1.59 kg against 0.50 kg (robot_plant.swing_foot_mass; ANYmal
+# carries its knee drive at the knee), so the swing keeps the guide dog's natural frequency
+# and damping. With the guide dog's gains the feet lagged the swing, were still 4-7 cm up
+# when the schedule switched them to stance and were driven into the ground at 3.5 m/s.
+trot: {swing_kp: 2240.0, swing_kd: 64.0}
 tick: 0.0025   # plant, trot controller and observer at 400 Hz (ANYmal's rate; it falls on the slope at 5 ms)
