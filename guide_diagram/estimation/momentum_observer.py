@@ -19,24 +19,20 @@ Ground reactions (after Fink et al. 2020): the three rows of stance leg i of the
 of motion give :math:`J_i^T f_i = M_i \\dot v + C_i v - \\tau_{g,i} - \\tau_i`, with J_i the
 3×3 block of the contact point's Jacobian, tau_i the commanded (saturated) torques and
 :math:`\\dot v` the backward difference of the velocities between ticks (``"full"``; the
-paper's quasi-static ``"gravity"`` legs left -4.3 N of bias on the trot and read a 20 N side
-pull as 16.6 N, because swing feet touch down before the schedule says). The leg rows of
-:math:`M \\dot v + C v - \\tau_g` come from one RNEA with the floating base accelerated by
-:math:`-g_W` (the equivalence principle: exactly the gravity forces, one call instead of
-two). ``"fused"`` counts the schedule's stance legs plus a swing leg pushing on the ground by
-more than 10 N with a regular Jacobian; a leg within 0.02 rad of a joint stop is left out
-(the stop's load is not in the commanded torques: an 80 N spike at lift-off otherwise). The
-contact point is the foot-sphere radius from ``{leg}_FOOT`` against the normal of the
-least-squares plane through the footholds (the foot origins of each foot's last stance, as
-the trot controller): on the 8.5° ramp the vertical instead biased f_x by -4 N.
+quasi-static ``"gravity"`` legs read a 20 N side pull as 16.6 N: swing feet touch down
+early). The leg rows of :math:`M \\dot v + C v - \\tau_g` are one RNEA with the base
+accelerated by :math:`-g_W` (the equivalence principle). ``"fused"`` counts the stance
+legs plus a swing leg pushing on the ground by more than 10 N with a regular Jacobian (and,
+optionally, its foot near the ground); a leg within 0.02 rad of a joint stop is left out
+(its load is not in the commanded torques). The contact point is the foot-sphere radius
+from ``{leg}_FOOT`` against the normal of the least-squares plane through the footholds
+(each foot's origin in its last stance): on the 8.5° ramp the vertical biased f_x by -4 N.
 
 *Rate: 200 Hz* (``ObserverParams.period`` = 5 ms), one tick per plant step, with h's
-model terms taken where the step started (:meth:`MomentumObserver._update`): the discrete
-counterpart of eq. 6 for the plant's semi-implicit step, exact up to the drives' errors.
-With a period longer than the plant step each tick integrates over the plant time actually
-elapsed (:func:`~guide_diagram.estimation.observer_math.plant_steps_cycle`) but holds the
-torques of the last step only, an approximation. Measured accuracy and cost are in
-docs/design.md.
+model terms taken where the step started (:meth:`MomentumObserver._update`), exact up to the
+drives' errors; a longer period integrates the elapsed plant time
+(:func:`~.observer_math.plant_steps_cycle`) holding the last step's torques. Measured
+accuracy and cost: docs/design.md.
 
 ``wrench_com`` is :math:`[f_W; \\tau_{G,W}]` (force first; Drake's SpatialForce is
 [torque; force]) in F_W, N and N·m about the CoM. ``wrench`` is :math:`(f_x, f_y, \\tau_z)`
@@ -103,9 +99,8 @@ class MomentumObserver(LeafSystem):
     Discrete at ``period`` (200 Hz default, first tick at t = 0); state groups ``wrench_com``
     (6) and ``wrench`` (3), the outputs, and the memory [initialized (1), rho (6), w_hat (6),
     previous state x (nq + nv), footholds (3 per leg)]. The first tick sets rho_0 = mu of
-    the state it reads (not an initialization event: with sampled output ports, Drake's default, an
-    update at t_k already sees the plant's step at t_k, while an initialization event sees
-    x_0, which would leave a step of K_o dt m g in the estimate).
+    the state it reads (an initialization event would see x_0, not the plant's first step,
+    and leave a step of K_o dt m g in the estimate).
 
     Args:
         plant: the finalized MultibodyPlant whose state feeds ``state``.
@@ -122,6 +117,8 @@ class MomentumObserver(LeafSystem):
             along the normal with a regular Jacobian).
         contact_force_min: normal-force threshold of ``"fused"`` [N].
         joint_limit_margin: a leg with a joint closer than this to a limit is left out [rad].
+        contact_height_max: ``"fused"`` counts a swing leg only with its foot origin this
+            near the footholds' plane [m] (:func:`~.observer_math.near_ground`); None: no gate.
         model_instances: instances whose bodies make up the robot (mass, CoM, momentum);
             default the instance of ``base_body``.
     """
@@ -142,6 +139,7 @@ class MomentumObserver(LeafSystem):
         joint_limit_margin: float = 0.02,
         model_instances: Sequence[ModelInstanceIndex] | None = None,
         foot_frames: Sequence[str] | None = None, leg_joints: Sequence | None = None,
+        contact_height_max: float | None = None,
     ) -> None:
         super().__init__()
         params = ObserverParams() if params is None else params
@@ -159,6 +157,7 @@ class MomentumObserver(LeafSystem):
         self._ctx = plant.CreateDefaultContext()
         self._contact_legs = contact_legs
         self._force_min = float(contact_force_min)
+        self._height_max = contact_height_max
         self._full_dynamics = leg_dynamics == "full"
         self._no_forces = MultibodyForces(plant)  # zero applied forces for the RNEA
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
@@ -331,9 +330,9 @@ class MomentumObserver(LeafSystem):
         k0, k1, k2, l0, l1, l2 = L.get_coeffs().tolist()  # Drake's order [k_G; m v_G]
         return [l0, l1, l2, k0, k1, k2], p.tolist()
 
-    def _h(self, q: list, u: list, flags: list, vdot, n_W: list, p_WG: list):
-        """h (gravity + the ground reactions' wrench about p_WG) and the foot-frame origins
-        of the legs computed, at the state the context holds (``q`` its list)."""
+    def _h(self, q: list, u: list, flags: list, vdot, n_W: list, p_WG: list, footholds=None):
+        """h (gravity + the ground reactions' wrench about p_WG) and the legs' foot origins at
+        the context's state (``q`` its list); ``footholds``: the height gate's (None: none)."""
         nl = len(self._legs)
         origins = [None] * nl
         legs = [i for i in range(nl) if flags[i]] if self._contact_legs == "stance" else self._all
@@ -350,6 +349,8 @@ class MomentumObserver(LeafSystem):
             om.at_joint_stops(q, self._limits if every else [self._limits[i] for i in legs]),
             n_W,
             self._force_min,
+            None if footholds is None or self._height_max is None else om.near_ground(
+                leg_origins, footholds, n_W, self._height_max),
         )
         for i, origin in zip(legs, leg_origins, strict=True):
             origins[i] = origin
@@ -392,7 +393,7 @@ class MomentumObserver(LeafSystem):
         else:  # h where the plant's last step started (x_{k-1}), mu at x_k
             x_prev = memory[13 : 13 + nx]
             _, p_WG_prev = self._momentum(x_prev)
-            h, origins = self._h(m[13 : 13 + nx], u, flags, vdot, n_W, p_WG_prev)
+            h, origins = self._h(m[13 : 13 + nx], u, flags, vdot, n_W, p_WG_prev, footholds)
             mu, p_WG = self._momentum(x)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
             if flags[i] and origins[i] is not None:

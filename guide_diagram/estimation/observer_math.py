@@ -290,6 +290,7 @@ def counted_legs(
     at_stop: Sequence[bool],
     normal: Sequence[float],
     force_min: float,
+    near_ground: Sequence[bool] | None = None,
 ) -> list[bool]:
     """Which reconstructed legs enter h (one bool per leg of ``forces``).
 
@@ -297,18 +298,38 @@ def counted_legs(
     ``"stance"``: the legs the schedule's ``flags`` put in stance; ``"all"``: every leg;
     ``"fused"``: the stance legs plus a swing leg that pushes on the ground by more than
     ``force_min`` along ``normal`` with a regular Jacobian (an early touch-down; a straight
-    swing leg or a pull is joint-limit or model error).
+    swing leg or a pull is joint-limit or model error), and, with ``near_ground`` (one bool
+    per leg), only with its foot near the ground: a foot in the air pushes on nothing, and
+    the drives' velocity noise differentiated through a heavy leg exceeds ``force_min``.
     """
     nx, ny, nz = normal
+    near = [True] * len(forces) if near_ground is None else near_ground
     out = []
-    for flag, (f0, f1, f2), ok, stop in zip(flags, forces, regular, at_stop, strict=True):
+    for flag, (f0, f1, f2), ok, stop, close in zip(flags, forces, regular, at_stop, near,
+                                                   strict=True):
         if stop or (mode == "stance" and not flag):
             out.append(False)
         elif mode == "fused" and not flag:
-            out.append(ok and f0 * nx + f1 * ny + f2 * nz >= force_min)
+            out.append(ok and close and f0 * nx + f1 * ny + f2 * nz >= force_min)
         else:
             out.append(True)
     return out
+
+
+def near_ground(
+    origins: Sequence[Sequence[float]],
+    footholds: Sequence[float],
+    normal: Sequence[float],
+    height_max: float,
+) -> list[bool]:
+    """Per foot origin (n×3, F_W): whether it lies within ``height_max`` [m] of the plane
+    of ``normal`` through the centroid of the ``footholds`` (3 per leg, flat list): the
+    least-squares plane of the feet's last stances, where a foot can push on the ground."""
+    nx, ny, nz = normal
+    k = len(footholds) // 3
+    d0 = sum(nx * footholds[3 * i] + ny * footholds[3 * i + 1] + nz * footholds[3 * i + 2]
+             for i in range(k)) / k
+    return [nx * x + ny * y + nz * z - d0 <= height_max for x, y, z in origins]
 
 
 def at_joint_stops(

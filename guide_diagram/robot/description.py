@@ -135,6 +135,9 @@ class RobotDescription:
             robot [s]; 0 (default): the project's 5 ms. ANYmal C has 2.5 ms: at 5 ms it
             fell in ``slope-tank`` (at 24.7 s, a yaw oscillation on the uphill at c_k = 2),
             at 2.5 ms it completes.
+        contact_height_max: the momentum observer counts an unscheduled (swing) leg's
+            ground force only with its foot within this height of the footholds' plane [m]
+            (``MomentumObserver.contact_height_max``); 0 (default): no height gate.
     """
 
     name: str = ""
@@ -152,6 +155,7 @@ class RobotDescription:
     trot: dict[str, float] = field(default_factory=dict)
     gait_period: float = 0.5
     tick: float = 0.0
+    contact_height_max: float = 0.0
 
     def __post_init__(self) -> None:
         # The empty description is the typed YAML loader's starting point (it builds the
@@ -209,6 +213,8 @@ class RobotDescription:
         require(self.tick == 0.0 or 1e-4 <= self.tick <= 0.01,
                 f"{prefix}.tick must be 0 (the project's step) or in [0.0001, 0.01] s "
                 f"(got {self.tick})")
+        require(math.isfinite(self.contact_height_max) and self.contact_height_max >= 0,
+                f"{prefix}.contact_height_max must be >= 0 (got {self.contact_height_max})")
 
     # -- what the rest of the project reads ----------------------------------------------
     @property

@@ -192,7 +192,8 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
             if scenario.plant.model_mismatch > 0 else plant, scenario.observer,
             base_body=description.base_body, foot_contact_offset=description.foot_radius,
             foot_frames=description.foot_frames,
-            leg_joints=[leg.joints for leg in description.legs]))
+            leg_joints=[leg.joints for leg in description.legs],
+            contact_height_max=description.contact_height_max or None))
     measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
     builder.Connect(measured_state, observer.GetInputPort("state"))
     builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))

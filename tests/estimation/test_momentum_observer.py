@@ -573,3 +573,31 @@ def test_leg_at_joint_stop_is_left_out():
     _, h_ref, _ = obs.calc_momentum_and_h(x, u, np.array([0.0, 1.0, 1.0, 1.0]))
     _, h_stop, _ = obs.calc_momentum_and_h(x, u, np.ones(4))
     np.testing.assert_allclose(h_stop, h_ref, atol=1e-9)
+
+
+def test_height_gate_leaves_out_a_swing_leg_in_the_air():
+    """``contact_height_max``: a swing leg's force counts only with its foot near the plane
+    of the footholds; the stance legs are not gated."""
+    from guide_diagram.robot import model as robot
+
+    plant = MultibodyPlant(DT)
+    robot.add_guide_dog(plant)
+    plant.Finalize()
+    x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+    u = np.random.default_rng(5).normal(0.0, 10.0, 12)
+    fused = MomentumObserver(plant, PARAMS)
+    gated = MomentumObserver(plant, PARAMS, contact_height_max=0.01)
+    stance = MomentumObserver(plant, PARAMS, contact_legs="stance")
+    flags = np.array([0.0, 1.0, 1.0, 1.0])
+    _, h_fused, p_WG = fused.calc_momentum_and_h(x, u, flags)
+    _, h_stance, _ = stance.calc_momentum_and_h(x, u, flags)
+    forces, _ = fused.calc_foot_forces(x, u)
+    assert forces[0, 2] > 10.0 and np.abs(h_fused - h_stance).max() > 1.0  # LF counts
+    gated._plant.SetPositionsAndVelocities(gated._ctx, x)
+    feet = [f.CalcPoseInWorld(gated._ctx).translation() for f in gated._feet]
+    flags_b = [bool(s) for s in flags]
+    for drop, expected in ((0.0, h_fused), (0.05, h_stance)):
+        footholds = np.concatenate([p - [0.0, 0.0, drop] for p in feet]).tolist()
+        h, _ = gated._h(x.tolist(), u.tolist(), flags_b, None, [0.0, 0.0, 1.0], p_WG.tolist(),
+                        footholds)
+        np.testing.assert_allclose(h, expected, atol=1e-9)

@@ -13,6 +13,7 @@ from guide_diagram.estimation.observer_math import (
     elapsed_plant_time,
     foot_force_from_torques,
     leg_forces,
+    near_ground,
     observer_linear_model,
     observer_update,
     plant_steps_cycle,
@@ -103,6 +104,28 @@ def test_counted_legs_and_joint_stops():
     q = [0.0, 0.1, -1.0, 0.5, 0.0, -0.04]
     limits = [([1, 2], [-1.0, -2.0], [1.0, -0.07]), ([3, 5], [-1.0, -2.0], [1.0, -0.07])]
     assert at_joint_stops(q, limits) == [False, True]
+
+
+def test_near_ground_gates_only_the_swing_legs():
+    n = (0.0, 0.0, 1.0)
+    footholds = [0.3, 0.2, 0.03, 0.3, -0.2, 0.03, -0.3, 0.2, 0.02, -0.3, -0.2, 0.02]  # z 0.025
+    origins = [[0.3, 0.2, 0.03], [0.3, -0.2, 0.08], [-0.3, 0.2, 0.034], [-0.3, -0.2, 0.036]]
+    near = near_ground(origins, footholds, n, 0.01)
+    assert near == [True, False, True, False]
+    # on a plane tilted about y the height is along its normal
+    c, s = np.cos(0.15), np.sin(0.15)
+    tilted = [[x * c, y, -x * s] for x, y in [(0.3, 0.2), (0.3, -0.2), (-0.3, 0.2), (-0.3, -0.2)]]
+    up = [[p[0] + 0.02 * s, p[1], p[2] + 0.02 * c] for p in tilted[:2]]
+    assert near_ground(up, sum(tilted, []), (s, 0.0, c), 0.01) == [False, False]
+    assert near_ground(up, sum(tilted, []), (s, 0.0, c), 0.03) == [True, True]
+    # fused counts a pushing swing leg only near the ground; stance legs are not gated
+    forces = [[0.0, 0.0, 50.0]] * 4
+    flags, regular, stops = [True, False, False, False], [True] * 4, [False] * 4
+    gate = [False, False, True, True]
+    assert counted_legs("fused", flags, forces, regular, stops, n, 10.0, gate) == [
+        True, False, True, True
+    ]
+    assert counted_legs("all", flags, forces, regular, stops, n, 10.0, gate) == [True] * 4
 
 
 def test_leg_forces_regular_and_singular():

@@ -8,6 +8,8 @@ import pytest
 from guide_diagram import load_scenario
 from guide_diagram.robot.description import get_description
 from guide_diagram.robot.loader import EXTRA_HINT, extra_available
+from guide_diagram.robot.locomotion.trot_params import TrotParams
+from guide_diagram.robot.model import PLANT_TIME_STEP
 from guide_diagram.sim.run import run
 from guide_diagram.sim.walk import simulate_walk
 
@@ -17,8 +19,11 @@ pytestmark = [pytest.mark.robots,
 
 @pytest.mark.parametrize("name", ["anymal_c", "b1", "go2"])
 def test_walks_at_half_a_metre_per_second(name):
-    _, summary = simulate_walk((0.5, 0.0, 0.0), duration=4.0,
-                               description=get_description(name))
+    """At the robot's own tick (ANYmal C: 2.5 ms), as its scenarios run."""
+    description = get_description(name)
+    tick = description.tick or PLANT_TIME_STEP
+    _, summary = simulate_walk((0.5, 0.0, 0.0), duration=4.0, description=description,
+                               time_step=tick, params=TrotParams(period=tick))
     assert not summary["fell"]
     assert summary["speed_error"] < 0.05
 
@@ -48,3 +53,11 @@ def test_stop_force_exact_senses_within_5_percent(name):
 def test_slope_tank_anymal_c_completes():
     _, summary = run(load_scenario("slope-tank", "robot: anymal_c"))
     assert summary["completed"] and not summary["fell"]
+
+
+@pytest.mark.slow
+def test_stop_force_anymal_c_default_senses_within_5_percent():
+    """With the drives' noise and bias (measured: 3.7 %, w_hat_x -50.16 N)."""
+    _, summary = run(load_scenario("stop-force", "robot: anymal_c"))
+    assert not summary["fell"]
+    assert summary["stop_force"]["offset_relative_error"] < 0.05

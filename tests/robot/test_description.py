@@ -53,6 +53,8 @@ def _variant(tmp_path, old: str, new: str):
     ("fall_height: 0.25", "fall_height: 0.9", "robot.fall_height"),
     ("gait_period: 0.5", "gait_period: 0.5\nwheels: 4", "wheels"),
     ("gait_period: 0.5", "gait_period: 0.5\ntick: 0.5", "robot.tick"),
+    ("gait_period: 0.5", "gait_period: 0.5\ncontact_height_max: -0.01",
+     "robot.contact_height_max"),
 ])
 def test_a_bad_field_is_one_line_naming_the_file_and_the_field(tmp_path, old, new, field):
     path = _variant(tmp_path, old, new)
@@ -72,3 +74,9 @@ def test_unknown_robot_names_the_choices():
 def test_missing_file_is_one_line(tmp_path):
     with pytest.raises(ValueError, match="cannot be read"):
         load_description(tmp_path / "absent.yaml")
+
+
+def test_only_anymal_gates_the_observers_swing_legs_by_height():
+    assert get_description("guide_dog").contact_height_max == 0.0
+    assert get_description("b1").contact_height_max == 0.0
+    assert get_description("anymal_c").contact_height_max == 0.01

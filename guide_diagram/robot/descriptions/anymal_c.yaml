@@ -27,4 +27,10 @@ gait_period: 0.5
 # and damping. With the guide dog's gains the feet lagged the swing, were still 4-7 cm up
 # when the schedule switched them to stance and were driven into the ground at 3.5 m/s.
 trot: {swing_kp: 2240.0, swing_kd: 64.0}
+# The observer counts an unscheduled swing leg's force only with the foot within 1 cm of the
+# footholds' plane (the swing target's touchdown depth): the drives' 0.02 rad/s velocity
+# noise differentiated at 400 Hz through these legs' inertia passed the 10 N threshold of
+# "fused" for feet in mid-air (median 5.9 cm up, +0.48 N on w_hat_x); the early touch-downs
+# it is for were all within 6.8 mm.
+contact_height_max: 0.01
 tick: 0.0025   # plant, trot controller and observer at 400 Hz (ANYmal's rate; it falls on the slope at 5 ms)
