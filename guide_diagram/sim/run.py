@@ -173,11 +173,12 @@ def _run_walk(
 
 
 def _walk_robot(scenario: Scenario) -> dict:
-    """The robot of a walk run and its trot parameters (none for the default guide dog,
-    whose walks keep their defaults)."""
-    if scenario.robot == DEFAULT_ROBOT:
-        return {}
-    return {"description": get_description(scenario.robot), "params": scenario.trot}
+    """The robot of a walk run, its trot parameters and plant step (the scenario's: a
+    robot's ``tick`` applies to walks too)."""
+    out = {"params": scenario.trot, "time_step": scenario.plant.time_step}
+    if scenario.robot != DEFAULT_ROBOT:
+        out["description"] = get_description(scenario.robot)
+    return out
 
 
 def simulate(

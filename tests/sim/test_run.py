@@ -216,3 +216,16 @@ def test_a_normal_ideal_run_is_not_a_runaway():
     _, summary = run_module.run(load_scenario("stop-force-ideal"), duration=3.0)
     assert summary["runaway"] is False and summary["end_reason"] == "duration"
     assert summary["simulated_time"] == pytest.approx(3.0)
+
+
+def test_a_walk_runs_at_the_scenarios_plant_step_and_trot_parameters():
+    """Walk scenarios build the robot from the scenario's plant step and trot parameters
+    (a robot's tick reaches walks too: ANYmal C fell on the ramp with its 400 Hz
+    controller on the 5 ms plant)."""
+    from guide_diagram.sim.run import _walk_robot
+
+    scenario = load_scenario("walk-flat", overrides="plant: {time_step: 0.0025}\n"
+                             "trot: {period: 0.0025}")
+    args = _walk_robot(scenario)
+    assert args["time_step"] == 0.0025 and args["params"].period == 0.0025
+    assert "description" not in args  # the guide dog: the project's own model
