@@ -317,16 +317,16 @@ class MomentumObserver(LeafSystem):
         h, origins = self._h(q, u, flags, vdot, n_W, p_WG)
         return mu, h, p_WG, origins
 
-    def _momentum(self, x) -> tuple[list, list]:
-        """Centroidal momentum mu = [m v_G; k_G] and p_WG (lists); sets the context to x."""
+    def _momentum(self, x, momentum: bool = True) -> tuple[list | None, list]:
+        """Centroidal momentum mu = [m v_G; k_G] (None unless ``momentum``) and p_WG
+        (lists); sets the context to x."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
-        if self._whole_plant:
-            p = plant.CalcCenterOfMassPositionInWorld(ctx)
-            L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, p)
-        else:
-            p = plant.CalcCenterOfMassPositionInWorld(ctx, self._instances)
-            L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, self._instances, p)
+        instances = () if self._whole_plant else (self._instances,)
+        p = plant.CalcCenterOfMassPositionInWorld(ctx, *instances)
+        if not momentum:
+            return None, p.tolist()
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, *instances, p)
         k0, k1, k2, l0, l1, l2 = L.get_coeffs().tolist()  # Drake's order [k_G; m v_G]
         return [l0, l1, l2, k0, k1, k2], p.tolist()
 
@@ -392,7 +392,7 @@ class MomentumObserver(LeafSystem):
             mu, h, p_WG, origins = self._momentum_and_h(x, xl, u, flags, vdot, n_W)
         else:  # h where the plant's last step started (x_{k-1}), mu at x_k
             x_prev = memory[13 : 13 + nx]
-            _, p_WG_prev = self._momentum(x_prev)
+            _, p_WG_prev = self._momentum(x_prev, momentum=False)  # the CoM only
             h, origins = self._h(m[13 : 13 + nx], u, flags, vdot, n_W, p_WG_prev, footholds)
             mu, p_WG = self._momentum(x)
         for i in range(nl):  # footholds: the foot-frame origins of the stance legs
