@@ -12,6 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from guide_diagram.robot.locomotion.ground import plane_fit
+
 _Z_W = (0.0, 0.0, 1.0)
 
 
@@ -47,27 +49,10 @@ def ground_normal_from_footholds(footholds: np.ndarray | Sequence[Sequence[float
 
 def ground_normal_flat(flat: Sequence[float]) -> list:
     """:func:`ground_normal_from_footholds` of footholds given as [x0, y0, z0, x1, ...]."""
-    n = len(flat) // 3
-    if n < 3:
+    fit = plane_fit(flat)
+    if fit is None:  # fewer than 3 or collinear (fit_ground_plane's threshold)
         return list(_Z_W)
-    x0 = y0 = 0.0
-    for k in range(0, 3 * n, 3):
-        x0 += flat[k]
-        y0 += flat[k + 1]
-    x0, y0 = x0 / n, y0 / n
-    sxx = syy = sxy = sxz = syz = 0.0
-    for k in range(0, 3 * n, 3):
-        dx, dy, z = flat[k] - x0, flat[k + 1] - y0, flat[k + 2]
-        sxx += dx * dx
-        syy += dy * dy
-        sxy += dx * dy
-        sxz += dx * z
-        syz += dy * z
-    det = sxx * syy - sxy * sxy
-    if det < 1e-10:  # collinear (fit_ground_plane's threshold)
-        return list(_Z_W)
-    b = (syy * sxz - sxy * syz) / det
-    c = (sxx * syz - sxy * sxz) / det
+    b, c = fit[3], fit[4]
     k = 1.0 / math.sqrt(1.0 + b * b + c * c)
     return [-b * k, -c * k, k]
 

@@ -48,22 +48,24 @@ class GroundPlane:
         return np.array([self.b, self.c])
 
 
-def fit_ground_plane(points: np.ndarray) -> GroundPlane:
-    """Least-squares plane through >= 3 contact points (n x 3, F_W, m), not all collinear."""
-    P = np.asarray(points, float)
-    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 3:
-        raise ValueError(f"points must be n x 3 with n >= 3, got {P.shape}")
-    # Scalar sums over the few footholds (run every controller tick: numpy's per-call cost
-    # dominates on four points).
-    rows = P.tolist()
-    n = len(rows)
-    x0 = sum(r[0] for r in rows) / n
-    y0 = sum(r[1] for r in rows) / n
-    z0 = sum(r[2] for r in rows) / n
-    # Centred normal equations: a is the mean height, (b, c) solve a 2 x 2 system.
+def plane_fit(flat: list[float]) -> tuple[float, float, float, float, float] | None:
+    """Least-squares plane z = z0 + b (x - x0) + c (y - y0) through points given flat as
+    [x0, y0, z0, x1, ...] (plain floats: run every tick on four points, where numpy's
+    per-call cost dominates). Returns (x0, y0, z0, b, c), or None when the points are
+    collinear or fewer than 3."""
+    n = len(flat) // 3
+    if n < 3:
+        return None
+    x0 = y0 = z0 = 0.0
+    for k in range(0, 3 * n, 3):
+        x0 += flat[k]
+        y0 += flat[k + 1]
+        z0 += flat[k + 2]
+    x0, y0, z0 = x0 / n, y0 / n, z0 / n
+    # Centred normal equations: z0 is the mean height, (b, c) solve a 2 x 2 system.
     sxx = syy = sxy = sxz = syz = 0.0
-    for x, y, z in rows:
-        dx, dy = x - x0, y - y0
+    for k in range(0, 3 * n, 3):
+        dx, dy, z = flat[k] - x0, flat[k + 1] - y0, flat[k + 2]
         sxx += dx * dx
         syy += dy * dy
         sxy += dx * dy
@@ -71,7 +73,17 @@ def fit_ground_plane(points: np.ndarray) -> GroundPlane:
         syz += dy * z
     det = sxx * syy - sxy * sxy
     if det < 1e-10:
+        return None
+    return x0, y0, z0, (syy * sxz - sxy * syz) / det, (sxx * syz - sxy * sxz) / det
+
+
+def fit_ground_plane(points: np.ndarray) -> GroundPlane:
+    """Least-squares plane through >= 3 contact points (n x 3, F_W, m), not all collinear."""
+    P = np.asarray(points, float)
+    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 3:
+        raise ValueError(f"points must be n x 3 with n >= 3, got {P.shape}")
+    fit = plane_fit(P.ravel().tolist())
+    if fit is None:
         raise ValueError("points must not be collinear")
-    b = (syy * sxz - sxy * syz) / det
-    c = (sxx * syz - sxy * sxz) / det
+    x0, y0, z0, b, c = fit
     return GroundPlane(z0, b, c, x0, y0)
