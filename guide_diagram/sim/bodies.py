@@ -16,6 +16,7 @@ from pydrake.geometry import SceneGraph
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
+from guide_diagram.estimation.drive_calibration import DriveCalibration
 from guide_diagram.estimation.low_pass import DiscreteLowPass
 from guide_diagram.estimation.momentum_observer import MomentumObserver
 from guide_diagram.planar import rotate_xy
@@ -186,15 +187,23 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
     builder.Connect(total, handle.GetInputPort("force"))
     builder.Connect(handle.GetOutputPort("spatial_forces"), walking.applied_spatial_force)
 
+    model_plant = (nominal_robot_plant(description, plant.time_step())
+                   if scenario.plant.model_mismatch > 0 else plant)  # the robot's own model
+    legs = dict(base_body=description.base_body, foot_frames=description.foot_frames,
+                leg_joints=[leg.joints for leg in description.legs])
     observer = builder.AddNamedSystem(
         "momentum_observer", MomentumObserver(
-            nominal_robot_plant(description, plant.time_step())
-            if scenario.plant.model_mismatch > 0 else plant, scenario.observer,
-            base_body=description.base_body, foot_contact_offset=description.foot_radius,
-            foot_frames=description.foot_frames,
-            leg_joints=[leg.joints for leg in description.legs],
-            contact_height_max=description.contact_height_max or None))
+            model_plant, scenario.observer, foot_contact_offset=description.foot_radius,
+            contact_height_max=description.contact_height_max or None, **legs))
     measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
+    if scenario.drive_calibration.enabled:  # torque offsets from the legs in the air
+        calibration = builder.AddNamedSystem("drive_calibration", DriveCalibration(
+            model_plant, scenario.drive_calibration, scenario.observer.period,
+            legs=[leg.name for leg in description.legs], **legs))
+        builder.Connect(measured_state, calibration.GetInputPort("state"))
+        builder.Connect(measured_torques, calibration.GetInputPort("joint_torques"))
+        builder.Connect(walking.stance, calibration.GetInputPort("stance"))
+        measured_torques = calibration.GetOutputPort("calibrated_torques")
     builder.Connect(measured_state, observer.GetInputPort("state"))
     builder.Connect(measured_torques, observer.GetInputPort("joint_torques"))
     builder.Connect(walking.stance, observer.GetInputPort("stance"))

@@ -23,6 +23,7 @@ from guide_diagram.control.path_config import MAX_SPEED, PathConfig
 from guide_diagram.control.policies import POLICIES, PolicyParams
 from guide_diagram.control.tank import TankParams
 from guide_diagram.control.yaw_policies import YAW_POLICIES, YawPolicyParams
+from guide_diagram.estimation.drive_calibration import DriveCalibrationParams
 from guide_diagram.estimation.momentum_observer import ObserverParams
 from guide_diagram.estimation.slope_estimator import SlopeParams
 from guide_diagram.robot.camera import CameraParams
@@ -86,6 +87,7 @@ class Scenario:
     admittance: AdmittanceParams = field(default_factory=AdmittanceParams)
     tank: TankParams = field(default_factory=TankParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
+    drive_calibration: DriveCalibrationParams = field(default_factory=DriveCalibrationParams)
     plant: PlantParams = field(default_factory=PlantParams)
     trot: TrotParams = field(default_factory=TrotParams)
     slope_source: str = "camera"
@@ -126,8 +128,9 @@ class Scenario:
                 f"(got {self.control_period})")
         integer(self.seed, "seed", low=0, high=2**31 - 1)
         finite_vector(self.start_pose, "start_pose", 3)
-        for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer", "plant",
-                     "trot", "terrain", "camera", "slope", "senses", "human"):
+        for name in ("path", "policy", "yaw_policy", "admittance", "tank", "observer",
+                     "drive_calibration", "plant", "trot", "terrain", "camera", "slope",
+                     "senses", "human"):
             getattr(self, name).validate(name)
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")

@@ -1,0 +1,173 @@
+"""Online calibration of the drives' torque offsets from the legs in swing.
+
+The momentum observer (Sec. IV-D) reads the stance legs' ground reactions from the joint
+torques, so a constant offset b_j of a drive's torque sensor
+(:mod:`guide_diagram.robot.proprioception`: 0.3 N m RMS) becomes a wrench offset that
+depends on which legs stand and how they are bent: on the guide dog -0.74 to +0.69 N in f_x
+over seeds 1-3, on B1 +0.32 N m in tau_z, enough to yaw the resting robot by 0.07 rad
+through k_psi. A tare of the wrench would remove it only for the stance pattern it was
+taken in.
+
+A leg in the air is the textbook calibration pose: nothing touches it, so its three rows of
+the equations of motion hold with no contact force and no dependence on the handle,
+
+.. math::
+
+    \\tau_{meas,i} - b_i = (M \\dot v + C v - \\tau_g)_i \\quad\\Rightarrow\\quad
+    \\hat b_j = \\frac{1}{N_j} \\sum_{k} \\big(\\tau_{meas,j}(k) - (M \\dot v + C v - \\tau_g)_j
+    (x_{k-1}, \\dot v_k)\\big),
+
+evaluated as the observer evaluates its leg rows (at x_{k-1}, with
+:math:`\\dot v_k = (v_k - v_{k-1})/dt`; one inverse dynamics with the base accelerated by
+-g). Samples are taken from ``start`` on, for the joints of a leg that the gait schedule
+has in swing and whose foot is at least ``clearance`` above the lowest stance foot (an early
+touch-down would put a ground force in the residual). :class:`DriveCalibration` outputs the
+measured torques less the running mean once a joint has ``min_samples`` samples (zero
+offset before), so it runs all the time, with the user on the handle or not. It reads only
+the drives' measured state and torques and the schedule's stance flags. On by default
+(the ``trot`` locomotion); to read the torques as measured::
+
+    drive_calibration: {enabled: false}
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from guide_diagram.estimation.observer_plant import floating_base_shortcuts, leg_maps
+from guide_diagram.validation import in_range, integer, positive, require
+
+
+@dataclass
+class DriveCalibrationParams:
+    """Torque-offset calibration from the swing legs (module docstring).
+
+    Attributes:
+        enabled: calibrate (default; False: the observer reads the measured torques).
+        start: first sample time [s] (after the start-up transient of the gait).
+        clearance: least height of a swing foot above the lowest stance foot [m].
+        min_samples: samples a joint needs before its offset is applied.
+    """
+
+    enabled: bool = True
+    start: float = 1.0
+    clearance: float = 0.01
+    min_samples: int = 200
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, prefix: str = "drive_calibration") -> None:
+        require(isinstance(self.enabled, bool), f"{prefix}.enabled must be true or false")
+        in_range(self.start, 0.0, 3600.0, f"{prefix}.start", " s")
+        in_range(self.clearance, 0.0, 0.2, f"{prefix}.clearance", " m")
+        integer(self.min_samples, f"{prefix}.min_samples", low=1, high=10**7)
+
+
+def mean_offsets(sums: np.ndarray, counts: np.ndarray, min_samples: int) -> np.ndarray:
+    """Per joint: sum / count where count >= ``min_samples``, else 0."""
+    sums, counts = np.asarray(sums, float), np.asarray(counts, float)
+    ready = counts >= min_samples
+    return np.where(ready, sums / np.maximum(counts, 1.0), 0.0)
+
+
+class DriveCalibration(LeafSystem):
+    """The measured joint torques less the offsets calibrated on the swing legs.
+
+    .. pydrake_system::
+
+        name: DriveCalibration
+        input_ports:
+        - state
+        - joint_torques
+        - stance
+        output_ports:
+        - calibrated_torques
+        - offsets
+
+    ``state``: the drives' measured (q, v); ``joint_torques``: their measured torques
+    (actuator order); ``stance``: the schedule's flags (legs in the order of ``legs``);
+    ``offsets``: the current estimate of b (actuator order, N m). Discrete at ``period``
+    (the plant's step); state: [initialized, previous x, per-actuator sums, counts].
+
+    Args:
+        plant: the robot plant the observer uses (finalized).
+        params: :class:`DriveCalibrationParams`.
+        period: update period [s]; the plant step it differentiates v over.
+        base_body: the floating base; feet and legs as for the observer.
+    """
+
+    def __init__(self, plant: MultibodyPlant, params: DriveCalibrationParams, period: float, *,
+                 base_body: str, legs, foot_frames, leg_joints) -> None:
+        super().__init__()
+        params.validate()
+        positive(period, "period")
+        self._plant, self._ctx = plant, plant.CreateDefaultContext()
+        self._params, self._period = params, float(period)
+        self._nq, self._nv, self._nu = (plant.num_positions(), plant.num_velocities(),
+                                        plant.num_actuated_dofs())
+        self._no_forces = MultibodyForces(plant)
+        base = plant.GetBodyByName(base_body)
+        mass = plant.CalcTotalMass(self._ctx, [base.model_instance()])
+        self._shift, _ = floating_base_shortcuts(plant, self._ctx, base, self._no_forces, mass)
+        self._feet, self._vu_rows, _, _ = leg_maps(plant, legs, (), 0.0, foot_frames, leg_joints)
+        nx = self._nq + self._nv
+        self._state_port = self.DeclareVectorInputPort("state", nx)
+        self._torque_port = self.DeclareVectorInputPort("joint_torques", self._nu)
+        self._stance_port = self.DeclareVectorInputPort("stance", len(self._feet))
+        self._memory_index = self.DeclareDiscreteState(1 + nx + 2 * self._nu)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "calibrated_torques", self._nu, self._calc_calibrated,
+            prerequisites_of_calc={self._torque_port.ticket(), self.xd_ticket()})
+        self.DeclareVectorOutputPort("offsets", self._nu, self._calc_offsets,
+                                     prerequisites_of_calc={self.xd_ticket()})
+
+    def _offsets(self, context: Context) -> np.ndarray:
+        m = context.get_discrete_state(self._memory_index).get_value()
+        nx, nu = self._nq + self._nv, self._nu
+        return mean_offsets(m[1 + nx:1 + nx + nu], m[1 + nx + nu:], self._params.min_samples)
+
+    def swing_residuals(self, x_prev: np.ndarray, x: np.ndarray, u: np.ndarray,
+                        stance: np.ndarray, dt: float) -> list[tuple[int, float]]:
+        """(actuator, tau_meas - (M v_dot + C v - tau_g)) of the joints of the legs in the
+        air, from the step x_prev -> x under the measured torques u."""
+        plant, ctx = self._plant, self._ctx
+        plant.SetPositionsAndVelocities(ctx, x_prev)
+        heights = [foot.CalcPoseInWorld(ctx).translation()[2] for foot in self._feet]
+        standing = [h for h, s in zip(heights, stance, strict=True) if s > 0.5]
+        if not standing:
+            return []
+        floor = min(standing) + self._params.clearance
+        legs = [i for i, (h, s) in enumerate(zip(heights, stance, strict=True))
+                if s <= 0.5 and h > floor]
+        if not legs:
+            return []
+        vdot = (x[self._nq:] - x_prev[self._nq:]) / dt
+        if self._shift is not None:
+            rhs = plant.CalcInverseDynamics(ctx, vdot + self._shift, self._no_forces)
+        else:
+            rhs = (plant.CalcInverseDynamics(ctx, vdot, self._no_forces)
+                   - plant.CalcGravityGeneralizedForces(ctx))
+        return [(a, float(u[a] - rhs[v])) for i in legs for v, a in self._vu_rows[i]]
+
+    def _update(self, context: Context, state: DiscreteValues) -> None:
+        x = self._state_port.Eval(context)
+        m = context.get_discrete_state(self._memory_index).get_value().copy()
+        nx, nu = self._nq + self._nv, self._nu
+        if m[0] > 0.5 and context.get_time() >= self._params.start:
+            for a, r in self.swing_residuals(m[1:1 + nx], x, self._torque_port.Eval(context),
+                                             self._stance_port.Eval(context), self._period):
+                m[1 + nx + a] += r
+                m[1 + nx + nu + a] += 1.0
+        m[0], m[1:1 + nx] = 1.0, x
+        state.get_mutable_vector(self._memory_index).SetFromVector(m)
+
+    def _calc_calibrated(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._torque_port.Eval(context) - self._offsets(context))
+
+    def _calc_offsets(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._offsets(context))

@@ -1,0 +1,104 @@
+"""Tests of the drives' torque-offset calibration from the legs in swing."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import MultibodyForces
+from pydrake.systems.analysis import Simulator
+
+from guide_diagram.estimation.drive_calibration import (
+    DriveCalibration,
+    DriveCalibrationParams,
+    mean_offsets,
+)
+from guide_diagram.robot.model import LEGS
+from guide_diagram.sim.diagram import build_guide_diagram
+from guide_diagram.sim.scenario import load_scenario
+from tests.estimation.test_momentum_observer import build_plant, nominal_state
+
+DT = 0.005
+JOINTS = ("HAA", "HFE", "KFE")
+
+
+def _calibration(plant, clearance: float = 0.0) -> DriveCalibration:
+    return DriveCalibration(
+        plant, DriveCalibrationParams(clearance=clearance), DT, base_body="base", legs=LEGS,
+        foot_frames=[f"{leg}_FOOT" for leg in LEGS],
+        leg_joints=[[f"{leg}_{j}" for j in JOINTS] for leg in LEGS])
+
+
+def test_mean_offsets_wait_for_enough_samples():
+    np.testing.assert_allclose(mean_offsets([3.0, 2.0, 0.0], [3, 1, 0], 2), [1.0, 0.0, 0.0])
+
+
+def test_residual_of_a_leg_in_the_air_is_the_torque_bias():
+    """tau_meas = (M v_dot + C v - tau_g) + b on every joint: the swing legs' residuals are b,
+    on the test robot whose actuators are declared in a shuffled order, for exactly the legs
+    the schedule has in swing whose feet are above the lowest stance foot."""
+    plant = build_plant(DT)
+    rng = np.random.default_rng(3)
+    x_prev = nominal_state(plant, rng)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, x_prev)
+    heights = [plant.GetFrameByName(f"{leg}_FOOT").CalcPoseInWorld(ctx).translation()[2]
+               for leg in LEGS]
+    stance = np.zeros(4)
+    stance[np.argsort(heights)[:2]] = 1.0  # the two lowest feet stand
+    swing = [i for i in range(4) if stance[i] == 0.0]
+    vdot = rng.uniform(-3.0, 3.0, plant.num_velocities())
+    tau = (plant.CalcInverseDynamics(ctx, vdot, MultibodyForces(plant))
+           - plant.CalcGravityGeneralizedForces(ctx))
+    bias = rng.normal(0.0, 0.3, plant.num_actuated_dofs())
+    u = np.zeros(plant.num_actuated_dofs())
+    actuator_of = {}
+    for leg in LEGS:
+        for j in JOINTS:
+            joint = plant.GetJointByName(f"{leg}_{j}")
+            a = plant.GetJointActuatorByName(f"{leg}_{j}_motor").input_start()
+            u[a] = tau[joint.velocity_start()] + bias[a]
+            actuator_of[(leg, j)] = a
+    x = x_prev.copy()
+    x[plant.num_positions():] += vdot * DT
+    residuals = dict(_calibration(plant).swing_residuals(x_prev, x, u, stance, DT))
+    expected = {actuator_of[(LEGS[i], j)] for i in swing for j in JOINTS}
+    assert set(residuals) == expected
+    for a, r in residuals.items():
+        assert r == pytest.approx(bias[a], abs=1e-9)
+    # A clearance above the swing feet's height leaves them out.
+    high = max(heights) - min(heights[i] for i in range(4) if stance[i]) + 0.01
+    assert _calibration(plant, clearance=high).swing_residuals(x_prev, x, u, stance, DT) == []
+
+
+def test_walking_guide_dog_recovers_the_drive_biases():
+    """The closed loop (stop-force, default senses): after 6 s of walking the calibrated
+    offsets match the drives' per-joint biases (truth, read here by the test only)."""
+    scenario = load_scenario("stop-force", ["{duration: 6.0, seed: 3}"])
+    built = build_guide_diagram(scenario, with_loggers=False)
+    simulator = Simulator(built.diagram)
+    simulator.AdvanceTo(6.0)
+    root = simulator.get_context()
+    calibration = built.diagram.GetSubsystemByName("drive_calibration")
+    drives = built.diagram.GetSubsystemByName("proprioception")
+    offsets = calibration.GetOutputPort("offsets").Eval(calibration.GetMyContextFromRoot(root))
+    bias = drives.torque_bias
+    rms = float(np.sqrt(np.mean(bias**2)))
+    assert rms > 0.2
+    assert float(np.sqrt(np.mean((offsets - bias) ** 2))) < 0.1 * rms
+
+
+def test_calibration_is_on_by_default_and_can_be_switched_off():
+    assert load_scenario("study-test-2").drive_calibration.enabled
+    built = build_guide_diagram(
+        load_scenario("stop-force", ["drive_calibration: {enabled: false}"]), with_loggers=False)
+    names = [built.diagram.GetSystems()[i].get_name()
+             for i in range(len(built.diagram.GetSystems()))]
+    assert "drive_calibration" not in names and "momentum_observer" in names
+
+
+@pytest.mark.parametrize("override, field", [
+    ("drive_calibration: {clearance: -0.01}", "drive_calibration.clearance"),
+    ("drive_calibration: {min_samples: 0}", "drive_calibration.min_samples"),
+    ("drive_calibration: {start: -1.0}", "drive_calibration.start"),
+])
+def test_bad_parameters_name_the_field(override, field):
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        load_scenario("stop-force", [override])
