@@ -20,12 +20,14 @@ the equations of motion hold with no contact force and no dependence on the hand
 evaluated as the observer evaluates its leg rows (at x_{k-1}, with
 :math:`\\dot v_k = (v_k - v_{k-1})/dt`; one inverse dynamics with the base accelerated by
 -g). Samples are taken from ``start`` on, for the joints of a leg that the gait schedule
-has in swing and whose foot is at least ``clearance`` above the lowest stance foot (an early
-touch-down would put a ground force in the residual). :class:`DriveCalibration` outputs the
-measured torques less the running mean once a joint has ``min_samples`` samples (zero
-offset before), so it runs all the time, with the user on the handle or not. It reads only
-the drives' measured state and torques and the schedule's stance flags. On by default
-(the ``trot`` locomotion); to read the torques as measured::
+has in swing and whose foot is more than ``clearance`` above the ground: the least-squares
+plane through the footholds (each foot's position in its last stance), as the observer's
+ground normal (an early touch-down would put a ground force in the residual; the lowest
+stance foot is no reference on a slope, where an uphill foot on the ground is above it).
+:class:`DriveCalibration` outputs the measured torques less the running mean once a joint
+has ``min_samples`` samples (zero offset before), so it runs all the time, with the user on
+the handle or not. It reads only the drives' measured state and torques and the schedule's
+stance flags. On by default (the ``trot`` locomotion); to read the torques as measured::
 
     drive_calibration: {enabled: false}
 """
@@ -37,6 +39,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from guide_diagram.estimation.observer_frames import ground_normal_flat
+from guide_diagram.estimation.observer_math import near_ground
 from guide_diagram.estimation.observer_plant import floating_base_shortcuts, leg_maps
 from guide_diagram.validation import in_range, integer, positive, require
 
@@ -48,7 +52,7 @@ class DriveCalibrationParams:
     Attributes:
         enabled: calibrate (default; False: the observer reads the measured torques).
         start: first sample time [s] (after the start-up transient of the gait).
-        clearance: least height of a swing foot above the lowest stance foot [m].
+        clearance: least height of a swing foot above the footholds' plane [m].
         min_samples: samples a joint needs before its offset is applied.
     """
 
@@ -91,7 +95,8 @@ class DriveCalibration(LeafSystem):
     ``state``: the drives' measured (q, v); ``joint_torques``: their measured torques
     (actuator order); ``stance``: the schedule's flags (legs in the order of ``legs``);
     ``offsets``: the current estimate of b (actuator order, N m). Discrete at ``period``
-    (the plant's step); state: [initialized, previous x, per-actuator sums, counts].
+    (the plant's step); state: [initialized, previous x, per-actuator sums, counts,
+    footholds (3 per leg)].
 
     Args:
         plant: the robot plant the observer uses (finalized).
@@ -118,7 +123,8 @@ class DriveCalibration(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._torque_port = self.DeclareVectorInputPort("joint_torques", self._nu)
         self._stance_port = self.DeclareVectorInputPort("stance", len(self._feet))
-        self._memory_index = self.DeclareDiscreteState(1 + nx + 2 * self._nu)
+        self._memory_index = self.DeclareDiscreteState(
+            1 + nx + 2 * self._nu + 3 * len(self._feet))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareVectorOutputPort(
             "calibrated_torques", self._nu, self._calc_calibrated,
@@ -128,41 +134,52 @@ class DriveCalibration(LeafSystem):
 
     def _offsets(self, context: Context) -> np.ndarray:
         m = context.get_discrete_state(self._memory_index).get_value()
-        nx, nu = self._nq + self._nv, self._nu
-        return mean_offsets(m[1 + nx:1 + nx + nu], m[1 + nx + nu:], self._params.min_samples)
+        a, nu = 1 + self._nq + self._nv, self._nu
+        return mean_offsets(m[a:a + nu], m[a + nu:a + 2 * nu], self._params.min_samples)
 
     def swing_residuals(self, x_prev: np.ndarray, x: np.ndarray, u: np.ndarray,
-                        stance: np.ndarray, dt: float) -> list[tuple[int, float]]:
+                        stance: np.ndarray, footholds: list[float], dt: float
+                        ) -> tuple[list[tuple[int, float]], list[list[float]]]:
         """(actuator, tau_meas - (M v_dot + C v - tau_g)) of the joints of the legs in the
-        air, from the step x_prev -> x under the measured torques u."""
+        air, from the step x_prev -> x under the measured torques u, and the feet's origins
+        at x_prev (F_W); ``footholds``: 3 per leg, flat."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x_prev)
-        heights = [foot.CalcPoseInWorld(ctx).translation()[2] for foot in self._feet]
-        standing = [h for h, s in zip(heights, stance, strict=True) if s > 0.5]
-        if not standing:
-            return []
-        floor = min(standing) + self._params.clearance
-        legs = [i for i, (h, s) in enumerate(zip(heights, stance, strict=True))
-                if s <= 0.5 and h > floor]
+        origins = [foot.CalcPoseInWorld(ctx).translation().tolist() for foot in self._feet]
+        near = near_ground(origins, footholds, ground_normal_flat(footholds),
+                           self._params.clearance)
+        legs = [i for i, s in enumerate(stance) if s <= 0.5 and not near[i]]
         if not legs:
-            return []
+            return [], origins
         vdot = (x[self._nq:] - x_prev[self._nq:]) / dt
         if self._shift is not None:
             rhs = plant.CalcInverseDynamics(ctx, vdot + self._shift, self._no_forces)
         else:
             rhs = (plant.CalcInverseDynamics(ctx, vdot, self._no_forces)
                    - plant.CalcGravityGeneralizedForces(ctx))
-        return [(a, float(u[a] - rhs[v])) for i in legs for v, a in self._vu_rows[i]]
+        return [(a, float(u[a] - rhs[v])) for i in legs for v, a in self._vu_rows[i]], origins
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
         x = self._state_port.Eval(context)
         m = context.get_discrete_state(self._memory_index).get_value().copy()
         nx, nu = self._nq + self._nv, self._nu
-        if m[0] > 0.5 and context.get_time() >= self._params.start:
-            for a, r in self.swing_residuals(m[1:1 + nx], x, self._torque_port.Eval(context),
-                                             self._stance_port.Eval(context), self._period):
-                m[1 + nx + a] += r
-                m[1 + nx + nu + a] += 1.0
+        k = 1 + nx + 2 * nu  # start of the footholds
+        stance = self._stance_port.Eval(context)
+        if m[0] < 0.5:  # the robot starts standing: every foot is a foothold
+            self._plant.SetPositionsAndVelocities(self._ctx, x)
+            m[k:] = np.concatenate([f.CalcPoseInWorld(self._ctx).translation()
+                                    for f in self._feet])
+        else:
+            residuals, origins = self.swing_residuals(
+                m[1:1 + nx], x, self._torque_port.Eval(context), stance, m[k:].tolist(),
+                self._period)
+            if context.get_time() >= self._params.start:
+                for a, r in residuals:
+                    m[1 + nx + a] += r
+                    m[1 + nx + nu + a] += 1.0
+            for i, s in enumerate(stance):
+                if s > 0.5:
+                    m[k + 3 * i:k + 3 * i + 3] = origins[i]
         m[0], m[1:1 + nx] = 1.0, x
         state.get_mutable_vector(self._memory_index).SetFromVector(m)
 

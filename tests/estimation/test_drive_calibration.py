@@ -33,7 +33,7 @@ def test_mean_offsets_wait_for_enough_samples():
 def test_residual_of_a_leg_in_the_air_is_the_torque_bias():
     """tau_meas = (M v_dot + C v - tau_g) + b on every joint: the swing legs' residuals are b,
     on the test robot whose actuators are declared in a shuffled order, for exactly the legs
-    the schedule has in swing whose feet are above the lowest stance foot."""
+    the schedule has in swing whose feet are above the ground (the footholds' plane)."""
     plant = build_plant(DT)
     rng = np.random.default_rng(3)
     x_prev = nominal_state(plant, rng)
@@ -58,14 +58,20 @@ def test_residual_of_a_leg_in_the_air_is_the_torque_bias():
             actuator_of[(leg, j)] = a
     x = x_prev.copy()
     x[plant.num_positions():] += vdot * DT
-    residuals = dict(_calibration(plant).swing_residuals(x_prev, x, u, stance, DT))
+    low = min(heights[i] for i in range(4) if stance[i])
+    feet = [plant.GetFrameByName(f"{leg}_FOOT").CalcPoseInWorld(ctx).translation() for leg in LEGS]
+    footholds = [c for p in feet for c in (p[0], p[1], low)]  # a level ground at the lowest foot
+    residuals, origins = _calibration(plant).swing_residuals(x_prev, x, u, stance, footholds, DT)
+    residuals = dict(residuals)
+    np.testing.assert_allclose(origins, feet)
     expected = {actuator_of[(LEGS[i], j)] for i in swing for j in JOINTS}
     assert set(residuals) == expected
     for a, r in residuals.items():
         assert r == pytest.approx(bias[a], abs=1e-9)
     # A clearance above the swing feet's height leaves them out.
-    high = max(heights) - min(heights[i] for i in range(4) if stance[i]) + 0.01
-    assert _calibration(plant, clearance=high).swing_residuals(x_prev, x, u, stance, DT) == []
+    high = max(heights) - low + 0.01
+    calibration = _calibration(plant, clearance=high)
+    assert calibration.swing_residuals(x_prev, x, u, stance, footholds, DT)[0] == []
 
 
 def test_walking_guide_dog_recovers_the_drive_biases():
