@@ -49,6 +49,8 @@ _PUBLIC: dict[str, str] = {
     "ObserverParams": "guide_diagram.estimation.momentum_observer",
     "MomentumObserver": "guide_diagram.estimation.momentum_observer",
     "DiscreteLowPass": "guide_diagram.estimation.low_pass",
+    "DriveCalibrationParams": "guide_diagram.estimation.drive_calibration",
+    "DriveCalibration": "guide_diagram.estimation.drive_calibration",
     "SlopeParams": "guide_diagram.estimation.slope_estimator",
     "estimate_slope": "guide_diagram.estimation.slope_estimator",
     "SlopeEstimator": "guide_diagram.estimation.slope_estimator",

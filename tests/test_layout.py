@@ -167,7 +167,7 @@ def test_front_door():
              "ObserverParams", "SlopeParams", "scaling_factor", "SlopeScheduler", "Line", "Arc",
              "Path", "PathReference", "tank_step", "EnergyTank", "VariableAdmittance",
              "DiscreteLowPass", "MomentumObserver", "estimate_slope", "SlopeEstimator",
-             "build_guide_diagram", "simulate"]
+             "DriveCalibrationParams", "DriveCalibration", "build_guide_diagram", "simulate"]
     for name in names:
         assert getattr(guide_diagram, name) is not None, name
     assert set(names) <= set(guide_diagram.__all__)
