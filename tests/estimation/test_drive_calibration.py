@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import Simulator
 
@@ -72,6 +73,30 @@ def test_residual_of_a_leg_in_the_air_is_the_torque_bias():
     high = max(heights) - low + 0.01
     calibration = _calibration(plant, clearance=high)
     assert calibration.swing_residuals(x_prev, x, u, stance, footholds, DT)[0] == []
+
+
+def test_a_foot_on_a_slope_is_on_the_ground():
+    """On a slope the uphill feet on the ground are above the downhill stance feet: the
+    footholds' plane, not the lowest stance foot, says they touch (else an early uphill
+    touch-down's ground force enters the offsets: ANYmal read -15 N for -5 N in slope-tank)."""
+    plant = build_plant(DT)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, nominal_state(plant))
+    plant.SetFreeBodyPose(ctx, plant.GetBodyByName("base"),
+                          RigidTransform(RollPitchYaw(0.0, -0.25, 0.0), [0.0, 0.0, 0.5]))
+    x = plant.GetPositionsAndVelocities(ctx)
+    feet = [plant.GetFrameByName(f"{leg}_FOOT").CalcPoseInWorld(ctx).translation() for leg in LEGS]
+    heights = np.array([p[2] for p in feet])
+    stance = (heights < np.median(heights)).astype(float)  # the downhill pair stands
+    assert np.ptp(heights) > 0.1
+    footholds = [c for p in feet for c in p]  # the ground through the four feet
+    u = np.zeros(plant.num_actuated_dofs())
+    calibration = _calibration(plant, clearance=0.01)
+    assert calibration.swing_residuals(x, x, u, stance, footholds, DT)[0] == []
+    for i in np.flatnonzero(stance == 0.0):  # the same uphill feet 5 cm above the ground
+        footholds[3 * i + 2] -= 0.05
+    residuals, _ = calibration.swing_residuals(x, x, u, stance, footholds, DT)
+    assert len(residuals) == 6
 
 
 def test_walking_guide_dog_recovers_the_drive_biases():
