@@ -32,6 +32,7 @@ stance flags. On by default (the ``trot`` locomotion); to read the torques as me
     drive_calibration: {enabled: false}
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,11 +103,15 @@ class DriveCalibration(LeafSystem):
         plant: the robot plant the observer uses (finalized).
         params: :class:`DriveCalibrationParams`.
         period: update period [s]; the plant step it differentiates v over.
-        base_body: the floating base; feet and legs as for the observer.
+        base_body: the floating base.
+        legs: leg names in the order of the ``stance`` flags.
+        foot_frames: per leg, the frame at its foot sphere's centre.
+        leg_joints: per leg, its three joints' names.
     """
 
     def __init__(self, plant: MultibodyPlant, params: DriveCalibrationParams, period: float, *,
-                 base_body: str, legs, foot_frames, leg_joints) -> None:
+                 base_body: str, legs: Sequence[str], foot_frames: Sequence[str],
+                 leg_joints: Sequence[Sequence[str]]) -> None:
         super().__init__()
         params.validate()
         positive(period, "period")
