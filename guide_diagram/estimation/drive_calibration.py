@@ -4,7 +4,8 @@ The momentum observer (Sec. IV-D) reads the stance legs' ground reactions from t
 torques, so a constant offset b_j of a drive's torque sensor
 (:mod:`guide_diagram.robot.proprioception`: 0.3 N m RMS) becomes a wrench offset that
 depends on which legs stand and how they are bent: on the guide dog -0.74 to +0.69 N in f_x
-over seeds 1-3, on B1 +0.32 N m in tau_z, enough to yaw the resting robot by 0.07 rad
+over seeds 1-3 (-0.74, -0.94, +0.69 N), on B1 about 0.3 N m in tau_z, enough to yaw the
+resting robot by 0.07 rad
 through k_psi. A tare of the wrench would remove it only for the stance pattern it was
 taken in.
 
@@ -23,11 +24,21 @@ evaluated as the observer evaluates its leg rows (at x_{k-1}, with
 has in swing and whose foot is more than ``clearance`` above the ground: the least-squares
 plane through the footholds (each foot's position in its last stance), as the observer's
 ground normal (an early touch-down would put a ground force in the residual; the lowest
-stance foot is no reference on a slope, where an uphill foot on the ground is above it).
+stance foot is no reference on a slope, where an uphill foot on the ground is above it),
+and whose implied ground force :math:`|J_i^{-T} r_i|` stays below ``force_max`` (10 N, the
+observer's contact threshold: a foot that touches the ramp before the footholds have
+climbed it). The gate is on the norm, so it drops the large noise samples of every sign
+alike and leaves the mean unbiased.
 :class:`DriveCalibration` outputs the measured torques less the running mean once a joint
 has ``min_samples`` samples (zero offset before), so it runs all the time, with the user on
 the handle or not. It reads only the drives' measured state and torques and the schedule's
-stance flags. On by default (the ``trot`` locomotion); to read the torques as measured::
+stance flags. It ticks at the plant's step, whatever the observer's period, so each
+sample is one step under one held torque. Any error of the legs' own model (a link's mass
+or CoM, rotor inertia, joint friction) would be taken for an offset and subtracted in stance
+too; the robots here have none (``plant.model_mismatch`` adds its payload to the base,
+which no swing-leg row sees). On by default (the ``trot`` locomotion, with exact drives
+too, where it finds offsets of 1e-16 N m on flat ground); to read the torques as
+measured::
 
     drive_calibration: {enabled: false}
 """
@@ -37,11 +48,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from guide_diagram.estimation.observer_frames import ground_normal_flat
-from guide_diagram.estimation.observer_math import near_ground
+from guide_diagram.estimation.observer_math import near_ground, solve_transposed_3x3
 from guide_diagram.estimation.observer_plant import floating_base_shortcuts, leg_maps
 from guide_diagram.validation import in_range, integer, positive, require
 
@@ -54,12 +65,14 @@ class DriveCalibrationParams:
         enabled: calibrate (default; False: the observer reads the measured torques).
         start: first sample time [s] (after the start-up transient of the gait).
         clearance: least height of a swing foot above the footholds' plane [m].
+        force_max: largest ground force a sample may imply [N].
         min_samples: samples a joint needs before its offset is applied.
     """
 
     enabled: bool = True
     start: float = 1.0
     clearance: float = 0.01
+    force_max: float = 10.0
     min_samples: int = 200
 
     def __post_init__(self) -> None:
@@ -69,6 +82,7 @@ class DriveCalibrationParams:
         require(isinstance(self.enabled, bool), f"{prefix}.enabled must be true or false")
         in_range(self.start, 0.0, 3600.0, f"{prefix}.start", " s")
         in_range(self.clearance, 0.0, 0.2, f"{prefix}.clearance", " m")
+        in_range(self.force_max, 0.1, 1000.0, f"{prefix}.force_max", " N")
         integer(self.min_samples, f"{prefix}.min_samples", low=1, high=10**7)
 
 
@@ -102,7 +116,7 @@ class DriveCalibration(LeafSystem):
     Args:
         plant: the robot plant the observer uses (finalized).
         params: :class:`DriveCalibrationParams`.
-        period: update period [s]; the plant step it differentiates v over.
+        period: update period [s]: the plant's step, which it differentiates v over.
         base_body: the floating base.
         legs: leg names in the order of the ``stance`` flags.
         foot_frames: per leg, the frame at its foot sphere's centre.
@@ -123,7 +137,8 @@ class DriveCalibration(LeafSystem):
         base = plant.GetBodyByName(base_body)
         mass = plant.CalcTotalMass(self._ctx, [base.model_instance()])
         self._shift, _ = floating_base_shortcuts(plant, self._ctx, base, self._no_forces, mass)
-        self._feet, self._vu_rows, _, _ = leg_maps(plant, legs, (), 0.0, foot_frames, leg_joints)
+        self._feet, self._vu_rows, _, self._v_slice = leg_maps(plant, legs, (), 0.0, foot_frames,
+                                                               leg_joints)
         nx = self._nq + self._nv
         self._state_port = self.DeclareVectorInputPort("state", nx)
         self._torque_port = self.DeclareVectorInputPort("joint_torques", self._nu)
@@ -162,7 +177,21 @@ class DriveCalibration(LeafSystem):
         else:
             rhs = (plant.CalcInverseDynamics(ctx, vdot, self._no_forces)
                    - plant.CalcGravityGeneralizedForces(ctx))
-        return [(a, float(u[a] - rhs[v])) for i in legs for v, a in self._vu_rows[i]], origins
+        out = []
+        for i in legs:
+            r = [float(u[a] - rhs[v]) for v, a in self._vu_rows[i]]
+            if self._in_the_air(i, r):
+                out += [(a, r_j) for (_, a), r_j in zip(self._vu_rows[i], r, strict=True)]
+        return out, origins
+
+    def _in_the_air(self, leg: int, residual: list[float]) -> bool:
+        """Whether the ground force J^-T r that the residual would imply is below
+        ``force_max`` (the context at x_prev)."""
+        J = self._plant.CalcJacobianTranslationalVelocity(
+            self._ctx, JacobianWrtVariable.kV, self._feet[leg], np.zeros(3),
+            self._plant.world_frame(), self._plant.world_frame())[:, self._v_slice[leg]]
+        f = solve_transposed_3x3(J.tolist(), residual)
+        return f is not None and f[0] ** 2 + f[1] ** 2 + f[2] ** 2 < self._params.force_max ** 2
 
     def _update(self, context: Context, state: DiscreteValues) -> None:
         x = self._state_port.Eval(context)

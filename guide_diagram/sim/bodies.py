@@ -198,7 +198,7 @@ def add_trot_body(builder: DiagramBuilder, scenario: Scenario, command: OutputPo
     measured_state, measured_torques = _add_proprioception(builder, scenario, walking)
     if scenario.drive_calibration.enabled:  # torque offsets from the legs in the air
         calibration = builder.AddNamedSystem("drive_calibration", DriveCalibration(
-            model_plant, scenario.drive_calibration, scenario.observer.period,
+            model_plant, scenario.drive_calibration, plant.time_step(),
             legs=[leg.name for leg in description.legs], **legs))
         builder.Connect(measured_state, calibration.GetInputPort("state"))
         builder.Connect(measured_torques, calibration.GetInputPort("joint_torques"))

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.tree import MultibodyForces
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.systems.analysis import Simulator
 
 from guide_diagram.estimation.drive_calibration import (
@@ -90,13 +90,31 @@ def test_a_foot_on_a_slope_is_on_the_ground():
     stance = (heights < np.median(heights)).astype(float)  # the downhill pair stands
     assert np.ptp(heights) > 0.1
     footholds = [c for p in feet for c in p]  # the ground through the four feet
+    tau = (plant.CalcInverseDynamics(ctx, np.zeros(plant.num_velocities()), MultibodyForces(plant))
+           - plant.CalcGravityGeneralizedForces(ctx))
     u = np.zeros(plant.num_actuated_dofs())
+    for leg in LEGS:  # the torques that hold the legs still: zero residuals
+        for j in JOINTS:
+            a = plant.GetJointActuatorByName(f"{leg}_{j}_motor").input_start()
+            u[a] = tau[plant.GetJointByName(f"{leg}_{j}").velocity_start()]
     calibration = _calibration(plant, clearance=0.01)
     assert calibration.swing_residuals(x, x, u, stance, footholds, DT)[0] == []
     for i in np.flatnonzero(stance == 0.0):  # the same uphill feet 5 cm above the ground
         footholds[3 * i + 2] -= 0.05
     residuals, _ = calibration.swing_residuals(x, x, u, stance, footholds, DT)
     assert len(residuals) == 6
+    # A swing foot that pushes on the ground (J^T f on its joints, f 50 N up) is left out.
+    leg = LEGS[int(np.flatnonzero(stance == 0.0)[0])]
+    foot = plant.GetFrameByName(f"{leg}_FOOT")
+    J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot, np.zeros(3),
+                                                plant.world_frame(), plant.world_frame())
+    pushed = u.copy()
+    for j in JOINTS:
+        joint = plant.GetJointByName(f"{leg}_{j}")
+        a = plant.GetJointActuatorByName(f"{leg}_{j}_motor").input_start()
+        pushed[a] -= J[:, joint.velocity_start()] @ [0.0, 0.0, 50.0]
+    residuals, _ = calibration.swing_residuals(x, x, pushed, stance, footholds, DT)
+    assert len(residuals) == 3
 
 
 def test_walking_guide_dog_recovers_the_drive_biases():
@@ -114,6 +132,28 @@ def test_walking_guide_dog_recovers_the_drive_biases():
     rms = float(np.sqrt(np.mean(bias**2)))
     assert rms > 0.2
     assert float(np.sqrt(np.mean((offsets - bias) ** 2))) < 0.1 * rms
+
+
+def test_exact_drives_give_zero_offsets_and_the_observer_reads_the_calibrated_torques():
+    """Exact drives on flat ground: every swing-leg residual is the model's own equation, so
+    the offsets are zero to rounding; and the observer's torque input is the block's output
+    (the closed loop really uses it)."""
+    scenario = load_scenario("stop-force", ["{duration: 6.0, senses: {proprioception: "
+                                            "{enabled: false}}}"])
+    built = build_guide_diagram(scenario, with_loggers=False)
+    simulator = Simulator(built.diagram)
+    simulator.AdvanceTo(6.0)
+    root = simulator.get_context()
+    calibration = built.diagram.GetSubsystemByName("drive_calibration")
+    observer = built.diagram.GetSubsystemByName("momentum_observer")
+    cal_ctx = calibration.GetMyContextFromRoot(root)
+    counts = cal_ctx.get_discrete_state(0).get_value()[-(12 + 12):-12]
+    assert counts.min() >= 200  # every joint has its samples by 6 s
+    np.testing.assert_allclose(calibration.GetOutputPort("offsets").Eval(cal_ctx), 0.0,
+                               atol=1e-9)
+    np.testing.assert_array_equal(
+        observer.GetInputPort("joint_torques").Eval(observer.GetMyContextFromRoot(root)),
+        calibration.GetOutputPort("calibrated_torques").Eval(cal_ctx))
 
 
 def test_calibration_is_on_by_default_and_can_be_switched_off():
