@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import Simulator
 
 from guide_diagram.estimation.drive_calibration import (
     DriveCalibration,
     DriveCalibrationParams,
     mean_offsets,
+    swing_counters,
 )
 from guide_diagram.robot.model import LEGS
 from guide_diagram.sim.diagram import build_guide_diagram
@@ -29,6 +30,18 @@ def _calibration(plant, clearance: float = 0.0) -> DriveCalibration:
 
 def test_mean_offsets_wait_for_enough_samples():
     np.testing.assert_allclose(mean_offsets([3.0, 2.0, 0.0], [3, 1, 0], 2), [1.0, 0.0, 0.0])
+
+
+def test_swing_clock_counts_only_the_rising_half_of_a_swing():
+    """Stance ends a swing and records its length; the next swing counts as rising for its
+    first half of that length; before a first complete swing nothing counts."""
+    ticks, last = [0.0], [0.0]
+    seen = []
+    for flag in [0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0]:  # a 4-tick swing, stance, a 5-tick swing
+        ticks, last, rising = swing_counters([float(flag)], ticks, last)
+        seen.append(rising[0])
+    assert seen == [False] * 6 + [True, True, False, False, False]
+    assert last == [4.0] and ticks == [5.0]
 
 
 def test_residual_of_a_leg_in_the_air_is_the_torque_bias():
@@ -103,18 +116,7 @@ def test_a_foot_on_a_slope_is_on_the_ground():
         footholds[3 * i + 2] -= 0.05
     residuals, _ = calibration.swing_residuals(x, x, u, stance, footholds, DT)
     assert len(residuals) == 6
-    # A swing foot that pushes on the ground (J^T f on its joints, f 50 N up) is left out.
-    leg = LEGS[int(np.flatnonzero(stance == 0.0)[0])]
-    foot = plant.GetFrameByName(f"{leg}_FOOT")
-    J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, foot, np.zeros(3),
-                                                plant.world_frame(), plant.world_frame())
-    pushed = u.copy()
-    for j in JOINTS:
-        joint = plant.GetJointByName(f"{leg}_{j}")
-        a = plant.GetJointActuatorByName(f"{leg}_{j}_motor").input_start()
-        pushed[a] -= J[:, joint.velocity_start()] @ [0.0, 0.0, 50.0]
-    residuals, _ = calibration.swing_residuals(x, x, pushed, stance, footholds, DT)
-    assert len(residuals) == 3
+
 
 
 def test_walking_guide_dog_recovers_the_drive_biases():
@@ -147,8 +149,10 @@ def test_exact_drives_give_zero_offsets_and_the_observer_reads_the_calibrated_to
     calibration = built.diagram.GetSubsystemByName("drive_calibration")
     observer = built.diagram.GetSubsystemByName("momentum_observer")
     cal_ctx = calibration.GetMyContextFromRoot(root)
-    counts = cal_ctx.get_discrete_state(0).get_value()[-(12 + 12):-12]
-    assert counts.min() >= 200  # every joint has its samples by 6 s
+    memory = cal_ctx.get_discrete_state(0).get_value()
+    nx = len(memory) - 1 - 2 * 12 - 5 * 4  # [init, x, sums, counts, footholds, clocks]
+    counts = memory[1 + nx + 12:1 + nx + 24]
+    assert counts.min() >= 100  # every joint has its samples by 6 s
     np.testing.assert_allclose(calibration.GetOutputPort("offsets").Eval(cal_ctx), 0.0,
                                atol=1e-9)
     np.testing.assert_array_equal(
