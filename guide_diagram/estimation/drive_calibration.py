@@ -3,11 +3,10 @@
 The momentum observer (Sec. IV-D) reads the stance legs' ground reactions from the joint
 torques, so a constant offset b_j of a drive's torque sensor
 (:mod:`guide_diagram.robot.proprioception`: 0.3 N m RMS) becomes a wrench offset that
-depends on which legs stand and how they are bent: on the guide dog -0.74 to +0.69 N in f_x
-over seeds 1-3 (-0.74, -0.94, +0.69 N), on B1 about 0.3 N m in tau_z, enough to yaw the
-resting robot by 0.07 rad
-through k_psi. A tare of the wrench would remove it only for the stance pattern it was
-taken in.
+depends on which legs stand and how they are bent: on the guide dog -0.74, -0.94 and
++0.69 N in f_x for seeds 1-3, on B1 about 0.3 N m in tau_z, enough to yaw the resting robot
+by 0.07 rad through k_psi. A tare of the wrench would remove it only for the stance pattern
+it was taken in.
 
 A leg in the air is the textbook calibration pose: nothing touches it, so its three rows of
 the equations of motion hold with no contact force and no dependence on the handle,
@@ -39,8 +38,8 @@ sample is one step under one held torque. Any error of the legs' own model (a li
 or CoM, rotor inertia, joint friction) would be taken for an offset and subtracted in stance
 too; the robots here have none (``plant.model_mismatch`` adds its payload to the base,
 which no swing-leg row sees). On by default (the ``trot`` locomotion, with exact drives
-too, where it finds offsets of 1e-16 N m on flat ground); to read the torques as
-measured::
+too, where it finds offsets of 1e-16 N m on flat ground and 0.002 N m at most on the
+slopes); to read the torques as measured::
 
     drive_calibration: {enabled: false}
 """
