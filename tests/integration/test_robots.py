@@ -59,7 +59,7 @@ def test_slope_tank_anymal_c_completes():
 @pytest.mark.parametrize("name", ["anymal_c", "b1"])
 def test_stop_force_default_senses_within_5_percent(name):
     """With the drives' noise and bias, their offsets calibrated on the swing legs
-    (measured: ANYmal C 0.9 %, B1 4.7 %; B1's remaining error is the contact point)."""
+    (measured: ANYmal C 0.5 %, B1 4.1 %; B1's remaining error is the contact point)."""
     _, summary = run(load_scenario("stop-force", f"robot: {name}"))
     assert not summary["fell"]
     assert summary["stop_force"]["offset_relative_error"] < 0.05
