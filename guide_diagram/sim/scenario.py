@@ -65,6 +65,8 @@ class Scenario:
     ``U``/``D`` (eq. 2-3 on phi) or ``C`` (the curvature of the path ahead, gains in
     ``yaw_policy``).
     ``senses``: the sensor models (:mod:`guide_diagram.robot.senses`), realistic by default.
+    ``drive_calibration``: the drives' torque offsets estimated on the swing legs and
+    removed before the observer (:mod:`guide_diagram.estimation.drive_calibration`), on.
     ``robot``: the quadruped (:mod:`guide_diagram.robot.description`): ``guide_dog`` (the
     project's own model, the default), ``anymal_c``, ``b1`` or ``go2`` (the last three
     from ``example-robot-data``, the ``robots`` extra).

@@ -118,17 +118,21 @@ def test_a_foot_on_a_slope_is_on_the_ground():
     assert len(residuals) == 6
 
 
+def _walk_six_seconds(override: str) -> tuple[dict, object]:
+    """The guide dog's closed loop (stop-force with ``override``) after 6 s: its systems by
+    name and the root context."""
+    built = build_guide_diagram(load_scenario("stop-force", [override]), with_loggers=False)
+    simulator = Simulator(built.diagram)
+    simulator.AdvanceTo(6.0)
+    systems = {system.get_name(): system for system in built.diagram.GetSystems()}
+    return systems, simulator.get_context()
+
 
 def test_walking_guide_dog_recovers_the_drive_biases():
     """The closed loop (stop-force, default senses): after 6 s of walking the calibrated
     offsets match the drives' per-joint biases (truth, read here by the test only)."""
-    scenario = load_scenario("stop-force", ["{duration: 6.0, seed: 3}"])
-    built = build_guide_diagram(scenario, with_loggers=False)
-    simulator = Simulator(built.diagram)
-    simulator.AdvanceTo(6.0)
-    root = simulator.get_context()
-    calibration = built.diagram.GetSubsystemByName("drive_calibration")
-    drives = built.diagram.GetSubsystemByName("proprioception")
+    systems, root = _walk_six_seconds("{seed: 3}")
+    calibration, drives = systems["drive_calibration"], systems["proprioception"]
     offsets = calibration.GetOutputPort("offsets").Eval(calibration.GetMyContextFromRoot(root))
     bias = drives.torque_bias
     rms = float(np.sqrt(np.mean(bias**2)))
@@ -140,14 +144,8 @@ def test_exact_drives_give_zero_offsets_and_the_observer_reads_the_calibrated_to
     """Exact drives on flat ground: every swing-leg residual is the model's own equation, so
     the offsets are zero to rounding; and the observer's torque input is the block's output
     (the closed loop really uses it)."""
-    scenario = load_scenario("stop-force", ["{duration: 6.0, senses: {proprioception: "
-                                            "{enabled: false}}}"])
-    built = build_guide_diagram(scenario, with_loggers=False)
-    simulator = Simulator(built.diagram)
-    simulator.AdvanceTo(6.0)
-    root = simulator.get_context()
-    calibration = built.diagram.GetSubsystemByName("drive_calibration")
-    observer = built.diagram.GetSubsystemByName("momentum_observer")
+    systems, root = _walk_six_seconds("senses: {proprioception: {enabled: false}}")
+    calibration, observer = systems["drive_calibration"], systems["momentum_observer"]
     cal_ctx = calibration.GetMyContextFromRoot(root)
     memory = cal_ctx.get_discrete_state(0).get_value()
     nx = len(memory) - 1 - 2 * 12 - 5 * 4  # [init, x, sums, counts, footholds, clocks]
