@@ -134,6 +134,9 @@ class Scenario:
                      "drive_calibration", "plant", "trot", "terrain", "camera", "slope",
                      "senses", "human"):
             getattr(self, name).validate(name)
+        require(self.observer.period >= self.plant.time_step * (1.0 - 1e-9),
+                f"observer.period must be >= plant.time_step {self.plant.time_step:g} s, one "
+                f"tick per plant step or longer (got {self.observer.period:g})")
         for i, w in enumerate(self.scripted_wrench):
             w.validate(f"scripted_wrench[{i}]")
         for i, point in enumerate(self.slope_profile):

@@ -171,6 +171,7 @@ def test_calibration_is_on_by_default_and_can_be_switched_off():
     ("drive_calibration: {clearance: -0.01}", "drive_calibration.clearance"),
     ("drive_calibration: {min_samples: 0}", "drive_calibration.min_samples"),
     ("drive_calibration: {start: -1.0}", "drive_calibration.start"),
+    ("observer: {period: 0.0025}", "observer.period must be >= plant.time_step"),
 ])
 def test_bad_parameters_name_the_field(override, field):
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
